@@ -145,7 +145,7 @@ class Runtime:
         self.generation = 0
         self._notes: list[str] = []  # the runtime's own warnings; the program's are in _loaded
         self._deploy_lock = threading.Lock()  # one deploy at a time (the API and the file watcher)
-        self._device_ok: dict[str, bool] = {}
+        self._device_status: dict[str, dict[str, Any]] = {}  # as of the last I/O scan
         self.scheduling = "lockstep" if lockstep else "normal"
         self._opened = False
         self._closing = threading.Event()
@@ -230,7 +230,7 @@ class Runtime:
         self._restore_file()
         for driver in self._drivers:
             driver.start()
-            self._device_ok[driver.name] = bool(driver.status()["ok"])
+            self._device_status[driver.name] = driver.status()
         if not self.lockstep:
             self._thread = threading.Thread(target=self._loop, name="plc-scan", daemon=True)
             self._thread.start()
@@ -599,9 +599,9 @@ class Runtime:
     def _check_devices(self) -> None:
         for driver in self._drivers:
             status = driver.status()
-            ok = bool(status["ok"])
-            if self._device_ok.get(driver.name) != ok:
-                self._device_ok[driver.name] = ok
+            before = self._device_status.get(driver.name)
+            self._device_status[driver.name] = status
+            if before is None or before["ok"] != status["ok"]:
                 self._emit({"event": "device", "device": driver.name, **status})
 
     def _set_state(self, state: State) -> None:
@@ -765,6 +765,13 @@ class Runtime:
 
     # ---- status tags --------------------------------------------------------------------------------------
 
+    def _device_status_of(self, name: str) -> dict[str, Any]:
+        """A device's status as of the last I/O scan (one status() per device and scan)."""
+        status = self._device_status.get(name)
+        if status is None:
+            status = self._device_status[name] = next(d for d in self._drivers if d.name == name).status()
+        return status
+
     def _build_status_tags(self) -> dict[str, tuple[str, Callable[[], Any]]]:
         tags: dict[str, tuple[str, Callable[[], Any]]] = {
             "_PLC.STATE": ("INT", lambda: list(State).index(self.state)),
@@ -782,10 +789,13 @@ class Runtime:
                     lambda r=rec, f=field_name: getattr(r.snapshot(), f),
                 )
         for driver in self._drivers:
-            prefix = f"_DEV.{driver.name.upper()}"
-            tags[f"{prefix}.OK"] = ("BOOL", lambda d=driver: bool(d.status()["ok"]))
-            tags[f"{prefix}.ERRORS"] = ("UDINT", lambda d=driver: int(d.status()["errors"]))
-            tags[f"{prefix}.RECONNECTS"] = ("UDINT", lambda d=driver: int(d.status()["reconnects"]))
+            prefix, name = f"_DEV.{driver.name.upper()}", driver.name
+            tags[f"{prefix}.OK"] = ("BOOL", lambda n=name: bool(self._device_status_of(n)["ok"]))
+            tags[f"{prefix}.ERRORS"] = ("UDINT", lambda n=name: int(self._device_status_of(n)["errors"]))
+            tags[f"{prefix}.RECONNECTS"] = (
+                "UDINT",
+                lambda n=name: int(self._device_status_of(n)["reconnects"]),
+            )
         return tags
 
 

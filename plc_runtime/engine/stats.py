@@ -55,6 +55,7 @@ class StatsRecorder:
         self._max = [0.0, 0.0]
         self._p99 = (0.0, 0.0)
         self._p99_at = -CACHE_S
+        self._snapshot: TaskStats | None = None
 
     def record(self, exec_us: float, lateness_us: float) -> None:
         i = self.cycles % WINDOW
@@ -82,7 +83,14 @@ class StatsRecorder:
         )[order]
 
     def snapshot(self) -> TaskStats:
+        """The figures now; the same object until the next scan is recorded (status tags read it often)."""
         n = self.cycles
+        if self._snapshot is not None and self._snapshot.cycles == n:
+            return self._snapshot
+        self._snapshot = self._compute(n)
+        return self._snapshot
+
+    def _compute(self, n: int) -> TaskStats:
         if n == 0:
             return TaskStats(self.interval_us, 0, self.overruns, *([0.0] * 8))
         now = time.monotonic()

@@ -1,189 +1,162 @@
-"""The Modbus TCP client driver: one I/O thread per device, so the network never stalls a scan.
+"""The Modbus TCP client driver: each device's exchange runs in its own process, off the scan.
 
-The scan hands its outputs over (`write_outputs`) and takes the latest inputs (`read_inputs`);
-the I/O thread runs one exchange per hand-over (poll_ms = 0: every scan of the I/O task) or per
-period: write the outputs, then read the inputs. Comm loss (a refused connection, a timeout, a
-broken socket) marks the device down: its inputs read 0 at once (never stale values looking
-good), `_DEV.<NAME>.OK` goes FALSE, and the thread reconnects with exponential backoff; the
-latest outputs are written again on the first exchange after the reconnect. Inputs older than
-the device timeout (plus the poll period) count as lost too, even while the socket looks open.
+The scan hands its outputs over (`write_outputs`) and takes the latest inputs (`read_inputs`)
+through shared memory (io/shared.py); the exchange process (io/exchange.py) talks to the device,
+so neither the network nor pymodbus's Python code ever holds the scan thread or its GIL. One
+exchange per hand-over (poll_ms = 0: every scan of the I/O task) or per period: write the
+outputs, then read the inputs; the inputs read after scan N's outputs are used by scan N+1, as an
+I/O scanner does. Comm loss (a refused connection, a timeout, a broken socket) marks the device
+down: its inputs read 0 at once (never stale values looking good), `_DEV.<NAME>.OK` goes FALSE,
+and the exchange reconnects with exponential backoff; the latest outputs are written again on the
+first exchange after the reconnect. Inputs older than the device timeout (plus the poll period)
+count as lost too, even while the socket looks open. When the runtime's process ends, even by
+kill -9, the exchange process ends too (the plant's drive watchdog then stops the motor).
 """
 
 from __future__ import annotations
 
-import logging
-import threading
 import time
-
-from pymodbus.client import ModbusTcpClient
 
 from plc_runtime.engine.image import ProcessImage
 from plc_runtime.io.blocks import blocks
+from plc_runtime.io.exchange import STAMP, STATUS, ExchangeConfig, Span, area_sizes, words
+from plc_runtime.io.shared import Helper, Segment
 from plc_runtime.project import Device
 
-BACKOFF_S = (0.1, 2.0)  # first and longest wait between reconnect attempts (doubling)
-
-logging.getLogger("pymodbus").setLevel(logging.CRITICAL)  # comm loss is reported as status, not log noise
+START_TIMEOUT_S = 30.0  # the exchange process imports pymodbus before it answers
 
 
 class ModbusTcpDriver:
-    def __init__(self, device: Device, image: ProcessImage) -> None:
+    """`priority`: SCHED_FIFO priority of the exchange process (0: normal scheduling)."""
+
+    def __init__(self, device: Device, image: ProcessImage, priority: int = 0) -> None:
         self.name = device.name
         self.device = device
+        self.priority = priority
         self._ins, self._outs = blocks(device, image)
-        self._lock = threading.Lock()
-        self._kick = threading.Event()
-        self._stopping = threading.Event()
-        self._inputs: list[list] | None = None  # latest good read, one list per input block
-        self._last_ok = 0.0
+        self._in_spans = [Span(b.table, b.address, b.count) for b in self._ins]
+        self._out_spans = [Span(b.table, b.address, b.count) for b in self._outs]
+        self._in_words, self._out_words = words(self._in_spans), words(self._out_spans)
         self._stale_s = device.timeout_s + device.poll_ms / 1000  # inputs older than this count as lost
-        self._outputs: list[list] | None = None
-        self._handed = 0  # sequence of the outputs handed over, and of those written
-        self._written = 0
-        self._written_cond = threading.Condition(self._lock)
-        self.connected = False
-        self.errors = 0
-        self.reconnects = 0
-        self.last_error = ""
-        self._thread = threading.Thread(target=self._run, name=f"modbus-{device.name}", daemon=True)
+        self._segment: Segment | None = None
+        self._helper: Helper | None = None
+        self._input_seq = 0
+        self._inputs: list[list[int]] | None = None  # the latest good read, one list per input block
+        self._last_ok = 0.0
+        self._status = (0, False, 0, 0, "")  # written seq, connected, errors, reconnects, last error
 
     # ---- the scan side -----------------------------------------------------------------------------
 
     def start(self) -> None:
-        self._thread.start()
+        """Start the exchange process; returns once it has mapped the shared memory."""
+        segment = Segment(area_sizes(self._in_spans, self._out_spans))
+        config = ExchangeConfig(self.device, self._in_spans, self._out_spans, segment.fd, self.priority)
+        try:
+            helper = Helper("plc_runtime.io.exchange", config, f"device {self.name}", segment)
+            try:
+                helper.line(START_TIMEOUT_S)
+            except RuntimeError:
+                helper.close(1.0)
+                raise
+        except BaseException:
+            segment.close()
+            raise
+        self._segment, self._helper = segment, helper
 
     def read_inputs(self, image: ProcessImage) -> None:
-        inputs = self._inputs
-        if inputs is None or time.monotonic() - self._last_ok > self._stale_s:
+        self._take_inputs()
+        if self._inputs is None or time.monotonic() - self._last_ok > self._stale_s:
             for block in self._ins:
                 block.clear()
             return
-        for block, values in zip(self._ins, inputs, strict=True):
+        for block, values in zip(self._ins, self._inputs, strict=True):
             block.to_image(values)
 
     def write_outputs(self, image: ProcessImage) -> None:
-        outputs = [block.from_image() for block in self._outs]
-        with self._lock:
-            self._outputs = outputs
-            self._handed += 1
+        if self._segment is None or self._helper is None:
+            return
+        values: list[int] = []
+        for block in self._outs:
+            values.extend(block.from_image())
+        self._segment.areas[0].write(self._out_words.pack(*values))
         if not self.device.poll_ms:
-            self._kick.set()
+            self._helper.ring()
 
     def flush(self, timeout_s: float) -> bool:
+        if self._segment is None or self._helper is None:
+            return True
+        handed = self._segment.areas[0].seq
         deadline = time.monotonic() + timeout_s
-        self._kick.set()
-        with self._written_cond:
-            while self._written < self._handed and self.connected:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._written_cond.wait(left)
-            return self._written >= self._handed
+        self._helper.ring()
+        while True:
+            written, connected = self._read_status()[:2]
+            if written >= handed:
+                return True
+            if not connected or not self._helper.alive or time.monotonic() >= deadline:
+                return False
+            time.sleep(0.001)
 
     def stop(self) -> None:
-        """Write the last outputs handed over (the safe ones, on a stop), then disconnect."""
-        if self._thread.is_alive():
-            self.flush(self.device.timeout_s)
-            self._stopping.set()
-            self._kick.set()
-            self._thread.join()
+        """Write the last outputs handed over (the safe ones, on a stop), then end the process."""
+        if self._helper is None or self._segment is None:
+            return
+        self.flush(self.device.timeout_s)
+        self._helper.close(self.device.timeout_s + 1)
+        self._read_status()
+        self._segment.close()
+        self._helper = self._segment = None
+        self._inputs = None
 
     @property
     def ok(self) -> bool:
+        self._take_inputs()
         fresh = time.monotonic() - self._last_ok <= self._stale_s
-        return self.connected and self._inputs is not None and fresh
+        return self._read_status()[1] and self._inputs is not None and fresh and self._alive()
 
     def status(self) -> dict[str, object]:
-        state = "ok" if self.ok else "connected, not answering" if self.connected else "disconnected"
+        ok = self.ok
+        _, connected, errors, reconnects, last_error = self._status
+        if self._helper is not None and not self._helper.alive:
+            state, last_error = "exchange process ended", "the exchange process ended; restart the runtime"
+        else:
+            state = "ok" if ok else "connected, not answering" if connected else "disconnected"
         return {
-            "ok": self.ok,
+            "ok": ok,
             "state": state,
             "address": f"{self.device.host}:{self.device.port}",
-            "errors": self.errors,
-            "reconnects": self.reconnects,
-            "last_error": self.last_error,
+            "errors": errors,
+            "reconnects": reconnects,
+            "last_error": last_error,
         }
 
-    # ---- the I/O thread ------------------------------------------------------------------------------
+    def _alive(self) -> bool:
+        return self._helper is not None and self._helper.alive
 
-    def _run(self) -> None:
-        d = self.device
-        client = ModbusTcpClient(d.host, port=d.port, timeout=d.timeout_s, retries=0, reconnect_delay=0)
-        backoff = BACKOFF_S[0]
-        period = d.poll_ms / 1000 if d.poll_ms else d.timeout_s / 2
-        first = True
-        try:
-            while not self._stopping.is_set():
-                if not self.connected:
-                    if client.connect():
-                        self.connected = True
-                        backoff = BACKOFF_S[0]
-                        if not first:
-                            self.reconnects += 1
-                        first = False
-                    else:
-                        self._lost("cannot connect")
-                        if self._stopping.wait(backoff):
-                            break
-                        backoff = min(backoff * 2, BACKOFF_S[1])
-                        continue
-                self._kick.wait(period)
-                self._kick.clear()
-                if self._stopping.is_set() and self._written >= self._handed:
-                    break
-                try:
-                    self._exchange(client)
-                except Exception as exc:  # noqa: BLE001 - any failure is comm loss, reported in status
-                    client.close()
-                    self._lost(str(exc) or type(exc).__name__)
-        finally:
-            client.close()
-            with self._written_cond:
-                self.connected = False
-                self._written_cond.notify_all()
+    def _take_inputs(self) -> None:
+        """Decode the inputs once per read of the exchange (a read being written: keep the last)."""
+        if self._segment is None:
+            return
+        got = self._segment.areas[1].try_read()
+        if got is None or got[0] == self._input_seq:
+            return
+        seq, raw = got
+        self._input_seq = seq
+        (stamp,) = STAMP.unpack_from(raw)
+        if stamp == 0.0:  # comm loss: the exchange cleared its inputs
+            self._inputs = None
+            return
+        values = self._in_words.unpack_from(raw, STAMP.size)
+        inputs, at = [], 0
+        for span in self._in_spans:
+            inputs.append(list(values[at : at + span.count]))
+            at += span.count
+        self._inputs, self._last_ok = inputs, stamp
 
-    def _exchange(self, client: ModbusTcpClient) -> None:
-        unit = self.device.unit_id
-        with self._lock:
-            outputs, seq = self._outputs, self._handed
-        if outputs is not None:
-            for block, values in zip(self._outs, outputs, strict=True):
-                if block.table == "coils":
-                    self._check(client.write_coils(block.address, values, device_id=unit), block)
-                else:
-                    self._check(client.write_registers(block.address, values, device_id=unit), block)
-        with self._written_cond:
-            self._written = max(self._written, seq)
-            self._written_cond.notify_all()
-        read = {
-            "coils": client.read_coils,
-            "discrete_inputs": client.read_discrete_inputs,
-            "input_registers": client.read_input_registers,
-            "holding_registers": client.read_holding_registers,
-        }
-        inputs = []
-        for block in self._ins:
-            response = self._check(read[block.table](block.address, count=block.count, device_id=unit), block)
-            values = (
-                response.bits[: block.count]
-                if block.table in ("coils", "discrete_inputs")
-                else response.registers
-            )
-            inputs.append(list(values))
-        self._inputs = inputs
-        self._last_ok = time.monotonic()
-
-    def _check(self, response, block):
-        if response.isError():
-            raise ConnectionError(
-                f"{block.table} {block.address}: Modbus exception {getattr(response, 'exception_code', '?')}"
-            )
-        return response
-
-    def _lost(self, reason: str) -> None:
-        self.errors += 1
-        self.last_error = reason
-        self._inputs = None
-        with self._written_cond:
-            self.connected = False
-            self._written_cond.notify_all()
+    def _read_status(self) -> tuple[int, bool, int, int, str]:
+        if self._segment is not None:
+            got = self._segment.areas[2].try_read()
+            if got is not None:
+                written, connected, errors, reconnects, n, text = STATUS.unpack(got[1])
+                error = text[:n].decode(errors="replace")
+                self._status = (written, bool(connected), errors, reconnects, error)
+        return self._status

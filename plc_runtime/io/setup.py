@@ -28,8 +28,9 @@ class Lockstep:
 def realtime(project: Project) -> Runtime:
     """The project's program driving every device of the project over Modbus TCP."""
     runtime = Runtime(project)
+    priority = max(project.realtime_priority - 1, 0)  # the exchanges just below the scan thread
     for device in project.devices:
-        runtime.add_driver(ModbusTcpDriver(device, runtime.image))
+        runtime.add_driver(ModbusTcpDriver(device, runtime.image, priority))
     return runtime
 
 

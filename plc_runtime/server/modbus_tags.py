@@ -1,72 +1,30 @@
-"""The runtime's Modbus TCP tag server: pymodbus in its own thread and event loop, over a TagImage.
+"""The runtime's Modbus TCP tag server: pymodbus in its own process, fed from the scan's TagImage.
 
-The engine's scan thread calls `publish` and `drain_writes` (it is the engine's `Publisher`);
-pymodbus answers requests from the image in the server thread. Refusals are Modbus exceptions
-(02 not a writable tag's address, 03 part of a tag or a value its type refuses), never a crash.
-plant_sim/server.py fronts its I/O module the same way; the two stay separate because plant_sim
-imports nothing of plc_runtime and the runtime must not depend on the simulator.
+The engine's scan thread calls `publish` and `drain_writes` (it is the engine's `Publisher`):
+publish packs the tables (server/tagimage.py) and copies them into shared memory, and hands the
+tag map over after each deploy; drain_writes takes the writes the server process has accepted.
+The server process (server/tag_process.py) answers every request, so Modbus clients polling as
+fast as they can cost the scan's process nothing. plant_sim/server.py fronts its I/O module in
+the same way; the two stay separate because plant_sim imports nothing of plc_runtime and the
+runtime must not depend on the simulator.
 """
 
 from __future__ import annotations
 
-import asyncio
-import threading
-from collections.abc import Sequence
-from concurrent.futures import Future
-
-from pymodbus.constants import ExcCodes
-from pymodbus.datastore import ModbusServerContext
-from pymodbus.server import ModbusTcpServer
+import json
 
 from plc_runtime.engine.hooks import RuntimeView
+from plc_runtime.io.shared import Helper, Segment
+from plc_runtime.server.tag_process import TABLE_HEAD, TagProcessConfig, area_sizes
 from plc_runtime.server.tagimage import TagImage
 from plc_runtime.server.tagmap import Table, TagDef, TagSettings
 
-FUNCTION_TABLES = {
-    1: Table.COIL,
-    5: Table.COIL,
-    15: Table.COIL,
-    2: Table.DISCRETE_INPUT,
-    4: Table.INPUT_REGISTER,
-    3: Table.HOLDING_REGISTER,
-    6: Table.HOLDING_REGISTER,
-    16: Table.HOLDING_REGISTER,
-    22: Table.HOLDING_REGISTER,
-    23: Table.HOLDING_REGISTER,
-}
-START_TIMEOUT_S = 10.0
+START_TIMEOUT_S = 30.0  # the server process imports pymodbus before it listens
+STOP_TIMEOUT_S = 10.0
 
 
 class TagServerError(OSError):
     """The tag server could not listen on its address."""
-
-
-class _TagContext(ModbusServerContext):
-    """A pymodbus server context answering from a TagImage, for any unit id.
-
-    pymodbus 3.16 hands a context flagged `old_simulator` straight to its request handlers, which
-    call only async_getValues / async_setValues and device_ids; the base initialiser (a deprecated
-    sequential-block store) is not used."""
-
-    def __init__(self, image: TagImage) -> None:
-        self.image = image
-        self.old_simulator = True
-        self.simdevices = []
-
-    def device_ids(self) -> list[int]:
-        return [0]
-
-    async def async_getValues(
-        self, device_id: int, func_code: int, address: int, count: int = 1
-    ) -> list[int] | list[bool] | ExcCodes:
-        result = self.image.read(FUNCTION_TABLES[func_code], address, count)
-        return ExcCodes(result) if isinstance(result, int) else result
-
-    async def async_setValues(
-        self, device_id: int, func_code: int, address: int, values: Sequence[int] | Sequence[bool]
-    ) -> ExcCodes | None:
-        code = self.image.write(FUNCTION_TABLES[func_code], address, list(values))
-        return None if code is None else ExcCodes(code)
 
 
 class TagServer:
@@ -75,9 +33,9 @@ class TagServer:
     def __init__(self, settings: TagSettings | None = None) -> None:
         self.image = TagImage(settings)
         self.address: tuple[str, int] | None = None
-        self._thread: threading.Thread | None = None
-        self._loop: asyncio.AbstractEventLoop | None = None
-        self._stop: asyncio.Event | None = None
+        self._helper: Helper | None = None
+        self._segment: Segment | None = None
+        self._sent: int | None = None  # generation of the map the server process has
 
     @property
     def tags(self) -> list[TagDef]:
@@ -86,49 +44,65 @@ class TagServer:
 
     def publish(self, view: RuntimeView) -> None:
         self.image.publish(view)
+        self._hand_over()
 
     def drain_writes(self) -> list[tuple[str, object]]:
-        return self.image.drain_writes()
+        if self._helper is None:
+            return []
+        writes = []
+        for line in self._helper.lines():
+            try:
+                writes.extend((name, value) for name, value in json.loads(line))
+            except ValueError:
+                continue  # not a line of writes (nothing else is written there): never stop a scan
+        return writes
+
+    def _hand_over(self) -> None:
+        """The tables as published last to the server process (and the map, when it is new)."""
+        generation = self.image.generation
+        if self._helper is None or self._segment is None or generation is None:
+            return
+        if generation != self._sent:
+            self._helper.send(("map", generation, self.image.tags, self.image.error))
+            self._sent = generation
+        for table, area in zip(Table, self._segment.areas, strict=True):
+            raw = self.image.raw(table)
+            area.write(TABLE_HEAD.pack(generation, len(raw)) + raw)
 
     def start(self, host: str = "127.0.0.1", port: int = 5502) -> tuple[str, int]:
         """Listen and return the bound (host, port); TagServerError when the address cannot be used."""
-        if self._thread is not None:
+        if self._helper is not None:
             raise RuntimeError("the tag server is already running")
-        bound: Future[tuple[str, int]] = Future()
-        self._thread = threading.Thread(target=asyncio.run, args=(self._serve(host, port, bound),),
-                                        name="modbus-tags", daemon=True)  # fmt: skip
-        self._thread.start()
+        segment = Segment(area_sizes())
+        config = TagProcessConfig(host, port, self.image.settings, segment.fd)
         try:
-            self.address = bound.result(START_TIMEOUT_S)
+            helper = Helper("plc_runtime.server.tag_process", config, "tag server", segment)
+            try:
+                answer = helper.line(START_TIMEOUT_S)
+            except RuntimeError:
+                helper.close(1.0)
+                raise
         except BaseException:
-            self._thread.join(START_TIMEOUT_S)
-            self._thread = None
+            segment.close()
             raise
+        if not answer.startswith("bound "):
+            helper.close(STOP_TIMEOUT_S)
+            segment.close()
+            raise TagServerError(
+                f"tag server: cannot listen on {host}:{port} (the port is in use, or {host} is not an "
+                "address of this host); choose another port in the project's [tags] table"
+            )
+        _, bound_host, bound_port = answer.split()
+        self._helper, self._segment, self._sent = helper, segment, None
+        self._hand_over()  # published before start: served at once
+        self.address = (bound_host, int(bound_port))
         return self.address
 
     def stop(self) -> None:
-        """Close the listener and every connection, and end the server thread."""
-        if self._thread is None:
+        """Close the listener and every connection, and end the server process."""
+        if self._helper is None or self._segment is None:
             return
-        if self._loop is not None and self._stop is not None:
-            self._loop.call_soon_threadsafe(self._stop.set)
-        self._thread.join(START_TIMEOUT_S)
-        self._thread = self._loop = self._stop = None
+        self._helper.close(STOP_TIMEOUT_S)
+        self._segment.close()
+        self._helper = self._segment = None
         self.address = None
-
-    async def _serve(self, host: str, port: int, bound: Future[tuple[str, int]]) -> None:
-        try:
-            server = ModbusTcpServer(_TagContext(self.image), address=(host, port))
-            await server.serve_forever(background=True)
-        except (RuntimeError, OSError):
-            bound.set_exception(TagServerError(
-                f"tag server: cannot listen on {host}:{port} (the port is in use, or {host} is not an "
-                "address of this host); choose another port in the project's [tags] table"))  # fmt: skip
-            return
-        self._loop, self._stop = asyncio.get_running_loop(), asyncio.Event()
-        sockname = server.transport.sockets[0].getsockname()
-        bound.set_result((sockname[0], sockname[1]))
-        try:
-            await self._stop.wait()
-        finally:
-            await server.shutdown()

@@ -4,6 +4,9 @@ No network here: the Modbus layer asks for table ranges and gets values or an ex
 engine's scan thread calls `publish` and `drain_writes` (the `Publisher` of engine/hooks.py).
 Each publish packs a table in one struct call into a new array and swaps it in whole, so a reader
 never sees half of a 32-bit value from one scan and half from the next.
+The two sides can live in two processes (server/modbus_tags.py): the runtime's image publishes
+and hands each table over as bytes (`raw`); the server's image is given the same map without the
+runtime's variables (`serve`) and takes the tables in (`load`).
 """
 
 from __future__ import annotations
@@ -24,12 +27,14 @@ ILLEGAL_VALUE = 3
 # Types that take a whole register but accept a narrower range on write.
 NARROW = {"SINT": (-128, 127), "USINT": (0, 255), "BYTE": (0, 255)}
 DINT_MIN, DINT_MAX = -(1 << 31), (1 << 31) - 1
+TIME_LIMIT_US = (DINT_MAX + 1) * 1000  # |TIME| from which the milliseconds saturate
 
 
 def time_to_ms(us: int) -> int:
     """TIME (µs) as the DINT milliseconds on the wire: truncated toward zero, saturated."""
-    ms = abs(us) // 1000
-    return max(DINT_MIN, min(DINT_MAX, ms if us >= 0 else -ms))
+    if -TIME_LIMIT_US < us < TIME_LIMIT_US:
+        return int(us / 1000)  # exact here: a quotient below 2**31 keeps 22 bits for its fraction
+    return DINT_MAX if us > 0 else DINT_MIN
 
 
 def decode(tag: TagDef, words: Sequence[int] | Sequence[bool]) -> bool | int | float:
@@ -48,7 +53,7 @@ class _Block:
     """One table's tags, with the getters of one runtime generation and the table's live entries."""
 
     def __init__(self, tags: list[TagDef], getters: list[Callable[[], object]]) -> None:
-        self.getters = getters
+        self.getters = getters  # empty on the serving side of two processes: it never refreshes
         self.size = max((t.address + t.registers for t in tags), default=0)
         self.owners = {a: t for t in tags if t.writable for a in range(t.address, t.address + t.registers)}
         self.addresses = [t.address for t in tags]
@@ -77,6 +82,12 @@ class _Bits(_Block):
 
     def echo(self, address: int, values: Sequence[int] | Sequence[bool]) -> None:
         self.live[address : address + len(values)] = bytearray(map(bool, values))
+
+    def raw(self) -> bytes:
+        return bytes(self.live)
+
+    def load(self, raw: bytes) -> None:
+        self.live = bytearray(raw)
 
 
 class _Words(_Block):
@@ -124,6 +135,12 @@ class _Words(_Block):
     def echo(self, address: int, values: Sequence[int] | Sequence[bool]) -> None:
         self.live[address : address + len(values)] = array("H", values)
 
+    def raw(self) -> bytes:
+        return self.live.tobytes()
+
+    def load(self, raw: bytes) -> None:
+        self.live = array("H", raw)
+
 
 class TagImage:
     """The register image of the tag map, rebuilt from the runtime's variables on each deploy."""
@@ -133,14 +150,14 @@ class TagImage:
         self.tags: list[TagDef] = []
         self.error: str | None = None  # why the running program's map is empty
         self._blocks: dict[Table, _Bits | _Words] = {}
-        self._generation: int | None = None
+        self.generation: int | None = None  # of the runtime whose map is served
         self._lock = threading.Lock()
         self._writes: list[tuple[str, object]] = []
 
     # ---- the engine's side (scan thread) ------------------------------------------------------
 
     def publish(self, view: RuntimeView) -> None:
-        if view.generation != self._generation:
+        if view.generation != self.generation:
             self._bind(view)
         for block in self._blocks.values():
             block.refresh()
@@ -150,20 +167,46 @@ class TagImage:
             writes, self._writes = self._writes, []
         return writes
 
+    def table_bytes(self, table: Table) -> int:
+        """How many bytes `raw(table)` has for the map served now."""
+        block = self._blocks.get(table)
+        return 0 if block is None else block.size * (1 if table.bits else 2)
+
+    def raw(self, table: Table) -> bytes:
+        """The table as published last, for the serving side of two processes."""
+        block = self._blocks.get(table)
+        return block.raw() if block is not None else b""
+
     def _bind(self, view: RuntimeView) -> None:
         """Resolve the map of a new program; one that does not fit is served empty (all exception 02)."""
         try:
             tags, self.error = tag_map(view.variables(), self.settings), None
         except TagMapError as err:
             tags, self.error = [], str(err)
+        self._install(tags, view.generation, view.getter)
+
+    def _install(self, tags: list[TagDef], generation: int, getter: Callable | None) -> None:
         blocks: dict[Table, _Bits | _Words] = {}
         for table in Table:
             mine = sorted((t for t in tags if t.table is table), key=lambda t: t.address)
-            getters = [view.getter(t.name) for t in mine]
+            getters = [getter(t.name) for t in mine] if getter is not None else []
             blocks[table] = (
                 _Bits(mine, getters) if table.bits else _Words(mine, getters, self.settings.word_order)
             )
-        self.tags, self._blocks, self._generation = tags, blocks, view.generation
+        self.tags, self._blocks, self.generation = tags, blocks, generation
+
+    # ---- the serving side of two processes ------------------------------------------------------
+
+    def serve(self, tags: list[TagDef], generation: int, error: str | None) -> None:
+        """Answer from this map (the runtime's, handed over) until the next; all zero until `load`."""
+        self.error = error
+        self._install(tags, generation, None)
+
+    def load(self, table: Table, raw: bytes) -> None:
+        """A table as the runtime published it (the `raw` of the same generation)."""
+        block = self._blocks.get(table)
+        if block is not None and len(raw) == self.table_bytes(table):
+            block.load(raw)
 
     # ---- the Modbus side (server thread) ------------------------------------------------------
 

@@ -63,11 +63,12 @@ def test_a_late_scan_is_counted_and_its_missed_deadlines_are_skipped(realtime):
     before = rt.stats()["MAIN"].overruns
     with rt._lock:  # a 35 ms stall of the scan thread, as a long scan or a paused process would cause
         time.sleep(0.035)
-    n = rt.read("n")
+    t0, n = time.monotonic(), rt.read("n")
     time.sleep(0.3)  # longer than the statistics cache
+    n2, elapsed = rt.read("n"), time.monotonic() - t0
     stats = rt.stats()["MAIN"]
     assert stats.overruns == before + 1 and stats.lateness_us_max >= 25_000
-    assert rt.read("n") - n <= 31  # no burst of queued scans after the stall
+    assert n2 - n <= elapsed / 0.010 + 1  # no burst of the 3 missed scans after the stall
 
 
 def test_a_runaway_loop_ends_in_fault_with_the_outputs_at_zero(realtime):

@@ -131,6 +131,18 @@ def test_comm_loss_zeroes_the_inputs_and_recovery_reconnects(plant, runtime):
     assert [e["ok"] for e in events if e["event"] == "device"][-2:] == [False, True]
 
 
+def test_an_exchange_process_that_dies_is_comm_loss_not_stale_inputs(plant, runtime):
+    rt = runtime(plant())
+    rt.start()
+    assert wait_for(lambda: rt.read("_DEV.PLANT.OK") and rt.read("rod") > 0)
+    (driver,) = rt._drivers
+    driver._helper._proc.kill()
+    assert wait_for(lambda: not rt.read("_DEV.PLANT.OK"), timeout=3)
+    assert wait_for(lambda: rt.read("cart") == 0 and rt.read("rod") == 0, timeout=1)
+    assert rt.devices()["plant"]["state"] == "exchange process ended"
+    assert rt.state is State.RUN
+
+
 def test_a_device_unreachable_at_start_keeps_the_plc_running(runtime):
     rt = runtime(1)  # nothing listens on port 1
     rt.start()

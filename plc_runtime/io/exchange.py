@@ -1,0 +1,182 @@
+"""The exchange process of one Modbus TCP device (`python -m plc_runtime.io.exchange`).
+
+Started by io/modbus.py's driver (at SCHED_FIFO just below the scan thread when the project asks
+for real-time priority); meets the scan through the shared memory of io/shared.py:
+outputs (written by the scan), inputs with the time they were read, and a status record. Loop:
+connect, wait for a wake-up (a hand-over of outputs) or the poll period, write the outputs, read
+the inputs. Any failure is comm loss: inputs cleared at once, status updated, reconnect with
+exponential backoff. End of file on stdin (the runtime stopped or died) ends the process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import struct
+import time
+from dataclasses import dataclass
+
+from plc_runtime.io.shared import Segment, helper_config, say, wait
+from plc_runtime.project import Device
+
+BACKOFF_S = (0.1, 2.0)  # first and longest wait between reconnect attempts (doubling)
+ERROR_BYTES = 200
+STATUS = struct.Struct(f"<QBQQH{ERROR_BYTES}s")  # written seq, connected, errors, reconnects, error
+STAMP = struct.Struct("<d")  # monotonic time of the inputs' read; 0.0: the device is down
+BIT_TABLES = ("coils", "discrete_inputs")
+
+
+@dataclass(frozen=True)
+class Span:
+    """What the exchange needs of a mapping block: which table, where, how many units."""
+
+    table: str
+    address: int
+    count: int
+
+    @property
+    def bits(self) -> bool:
+        return self.table in BIT_TABLES
+
+
+def words(spans: list[Span]) -> struct.Struct:
+    """All blocks' units in one run of 16-bit words (a bit takes a word)."""
+    return struct.Struct(f"<{sum(s.count for s in spans)}H")
+
+
+def area_sizes(ins: list[Span], outs: list[Span]) -> list[int]:
+    """The shared memory's areas: outputs, inputs (with their stamp), status."""
+    return [words(outs).size, STAMP.size + words(ins).size, STATUS.size]
+
+
+@dataclass(frozen=True)
+class ExchangeConfig:
+    device: Device
+    ins: list[Span]
+    outs: list[Span]
+    segment: int  # file descriptor of the shared memory, inherited
+    priority: int = 0  # SCHED_FIFO priority of the exchange (0: the runtime's nice value)
+
+
+class Exchange:
+    """The loop of one device: connect, wait for a hand-over (or the period), write, read."""
+
+    def __init__(self, config: ExchangeConfig, segment: Segment) -> None:
+        self.device, self.ins, self.outs = config.device, config.ins, config.outs
+        self.outputs, self.inputs, self.status_area = segment.areas
+        self.in_words, self.out_words = words(self.ins), words(self.outs)
+        self.written = 0
+        self.connected = False
+        self.errors = self.reconnects = 0
+        self.last_error = ""
+
+    def run(self) -> None:
+        from pymodbus.client import ModbusTcpClient
+
+        d = self.device
+        client = ModbusTcpClient(d.host, port=d.port, timeout=d.timeout_s, retries=0, reconnect_delay=0)
+        backoff = BACKOFF_S[0]
+        period = d.poll_ms / 1000 if d.poll_ms else d.timeout_s / 2
+        first = True
+        try:
+            while True:
+                if not self.connected:
+                    if client.connect():
+                        self.connected = True
+                        backoff = BACKOFF_S[0]
+                        if not first:
+                            self.reconnects += 1
+                        first = False
+                        self._publish_status()
+                    else:
+                        self._lost("cannot connect")
+                        if not wait(backoff):
+                            break
+                        backoff = min(backoff * 2, BACKOFF_S[1])
+                        continue
+                if not wait(period):
+                    break
+                try:
+                    self._exchange(client)
+                except Exception as exc:  # noqa: BLE001 - any failure is comm loss, reported in status
+                    client.close()
+                    self._lost(str(exc) or type(exc).__name__)
+        finally:
+            client.close()
+            self.connected = False
+            self._publish_status()
+
+    def _exchange(self, client) -> None:
+        unit = self.device.unit_id
+        seq, raw = self.outputs.read()
+        if seq:  # outputs were handed over
+            values = self.out_words.unpack(raw[: self.out_words.size])
+            at = 0
+            for span in self.outs:
+                part = values[at : at + span.count]
+                at += span.count
+                if span.table == "coils":
+                    response = client.write_coils(span.address, [bool(v) for v in part], device_id=unit)
+                else:
+                    response = client.write_registers(span.address, list(part), device_id=unit)
+                self._check(response, span)
+        self.written = max(self.written, seq)
+        self._publish_status()
+        read = {
+            "coils": client.read_coils,
+            "discrete_inputs": client.read_discrete_inputs,
+            "input_registers": client.read_input_registers,
+            "holding_registers": client.read_holding_registers,
+        }
+        got: list[int] = []
+        for span in self.ins:
+            response = self._check(read[span.table](span.address, count=span.count, device_id=unit), span)
+            if span.bits:
+                got.extend(int(b) for b in response.bits[: span.count])
+            else:
+                got.extend(response.registers)
+        self.inputs.write(STAMP.pack(time.monotonic()) + self.in_words.pack(*got))
+
+    def _check(self, response, span: Span):
+        if response.isError():
+            raise ConnectionError(
+                f"{span.table} {span.address}: Modbus exception {getattr(response, 'exception_code', '?')}"
+            )
+        return response
+
+    def _lost(self, reason: str) -> None:
+        self.errors += 1
+        self.last_error = reason
+        self.connected = False
+        self.inputs.write(STAMP.pack(0.0))
+        self._publish_status()
+
+    def _publish_status(self) -> None:
+        text = self.last_error.encode()[:ERROR_BYTES]
+        self.status_area.write(
+            STATUS.pack(self.written, self.connected, self.errors, self.reconnects, len(text), text)
+        )
+
+
+def main() -> None:
+    logging.getLogger("pymodbus").setLevel(logging.CRITICAL)  # comm loss is reported as status
+    config = helper_config()
+    assert isinstance(config, ExchangeConfig)
+    segment = Segment(area_sizes(config.ins, config.outs), config.segment)
+    if config.priority:
+        # Just below the scan thread: stale inputs are comm loss, so the exchange must keep up on a
+        # loaded machine. It sleeps in select() between exchanges, so it never starves the machine.
+        with contextlib.suppress(OSError, AttributeError):  # not permitted, or not Linux: nice value kept
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(config.priority))
+    say("ready")
+    try:
+        Exchange(config, segment).run()
+    finally:
+        segment.close()
+
+
+if __name__ == "__main__":  # run the package's copy, whose classes the pickled config names
+    from plc_runtime.io.exchange import main as package_main
+
+    package_main()

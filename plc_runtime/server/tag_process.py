@@ -1,0 +1,156 @@
+"""The tag server's own process (`python -m plc_runtime.server.tag_process`): pymodbus over the tags.
+
+Started by server/modbus_tags.py. The runtime hands over the tag map as a message on stdin
+(on start and after each deploy) and each published table through shared memory (io/shared.py,
+one area per table: generation, length, bytes); this process answers Modbus requests from its
+own TagImage, refreshed from those areas at each request, and passes every accepted write back
+as a JSON line on stdout. Refusals are Modbus exceptions (02 not a writable tag's address, 03 part
+of a tag or a value its type refuses), never a crash. End of file on stdin (the runtime stopped
+or died) closes the listener and ends the process.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import os
+import struct
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from pymodbus.constants import ExcCodes
+from pymodbus.datastore import ModbusServerContext
+from pymodbus.server import ModbusTcpServer
+
+from plc_runtime.io.shared import Area, Segment, helper_config, messages, say
+from plc_runtime.server.tagimage import TagImage
+from plc_runtime.server.tagmap import Table, TagSettings
+
+FUNCTION_TABLES = {
+    1: Table.COIL,
+    5: Table.COIL,
+    15: Table.COIL,
+    2: Table.DISCRETE_INPUT,
+    4: Table.INPUT_REGISTER,
+    3: Table.HOLDING_REGISTER,
+    6: Table.HOLDING_REGISTER,
+    16: Table.HOLDING_REGISTER,
+    22: Table.HOLDING_REGISTER,
+    23: Table.HOLDING_REGISTER,
+}
+TABLE_HEAD = struct.Struct("<QQ")  # generation, bytes
+TABLE_BYTES = {table: 65536 * (1 if table.bits else 2) for table in Table}
+
+
+def area_sizes() -> list[int]:
+    """One area per table, in Table order, big enough for the whole Modbus address range."""
+    return [TABLE_HEAD.size + TABLE_BYTES[table] for table in Table]
+
+
+@dataclass(frozen=True)
+class TagProcessConfig:
+    host: str
+    port: int
+    settings: TagSettings
+    segment: int  # file descriptor of the shared memory, inherited
+
+
+class SharedTags:
+    """The serving side's TagImage, with each table reloaded when the runtime has published it."""
+
+    def __init__(self, image: TagImage, areas: list[Area]) -> None:
+        self.image = image
+        self.areas = dict(zip(Table, areas, strict=True))
+        self.loaded = dict.fromkeys(Table, -1)  # sequence of the area loaded last
+
+    def refresh(self, table: Table) -> None:
+        area = self.areas[table]
+        if area.seq == self.loaded[table] or self.image.generation is None:
+            return
+        size = self.image.table_bytes(table)
+        seq, data = area.read(TABLE_HEAD.size + size)
+        generation, length = TABLE_HEAD.unpack_from(data)
+        if generation == self.image.generation and length == size:  # else: published for another map
+            self.image.load(table, data[TABLE_HEAD.size :])
+            self.loaded[table] = seq
+
+
+class _TagContext(ModbusServerContext):
+    """A pymodbus server context answering from the shared tags, for any unit id.
+
+    pymodbus 3.16 hands a context flagged `old_simulator` straight to its request handlers, which
+    call only async_getValues / async_setValues and device_ids; the base initialiser (a deprecated
+    sequential-block store) is not used."""
+
+    def __init__(self, tags: SharedTags) -> None:
+        self.tags = tags
+        self.old_simulator = True
+        self.simdevices = []
+
+    def device_ids(self) -> list[int]:
+        return [0]
+
+    async def async_getValues(
+        self, device_id: int, func_code: int, address: int, count: int = 1
+    ) -> list[int] | list[bool] | ExcCodes:
+        table = FUNCTION_TABLES[func_code]
+        self.tags.refresh(table)
+        result = self.tags.image.read(table, address, count)
+        return ExcCodes(result) if isinstance(result, int) else result
+
+    async def async_setValues(
+        self, device_id: int, func_code: int, address: int, values: Sequence[int] | Sequence[bool]
+    ) -> ExcCodes | None:
+        table = FUNCTION_TABLES[func_code]
+        self.tags.refresh(table)
+        code = self.tags.image.write(table, address, list(values))
+        if writes := self.tags.image.drain_writes():
+            say(json.dumps(writes))  # before the answer: the write is with the runtime once acknowledged
+        return None if code is None else ExcCodes(code)
+
+
+async def serve(config: TagProcessConfig, tags: SharedTags) -> None:
+    try:
+        server = ModbusTcpServer(_TagContext(tags), address=(config.host, config.port))
+        await server.serve_forever(background=True)
+    except (RuntimeError, OSError):
+        say(f"error cannot listen on {config.host}:{config.port}")
+        return
+    loop, closed = asyncio.get_running_loop(), asyncio.Event()
+    host, port = server.transport.sockets[0].getsockname()[:2]
+
+    def read_messages() -> None:
+        for kind, generation, map_, error in messages():
+            if kind == "map":
+                loop.call_soon_threadsafe(tags.image.serve, map_, generation, error)
+        loop.call_soon_threadsafe(closed.set)
+
+    threading.Thread(target=read_messages, name="tag-map", daemon=True).start()
+    say(f"bound {host} {port}")
+    try:
+        await closed.wait()
+    finally:
+        await server.shutdown()
+
+
+def main() -> None:
+    logging.getLogger("pymodbus").setLevel(logging.CRITICAL)  # a bad frame is the client's problem
+    if hasattr(os, "setpriority"):
+        # Normal priority, whatever the runtime's: clients polling as fast as they can must not take
+        # the CPU from the scan, the field-device exchange or the plant.
+        os.setpriority(os.PRIO_PROCESS, 0, 0)
+    config = helper_config()
+    assert isinstance(config, TagProcessConfig)
+    segment = Segment(area_sizes(), config.segment)
+    try:
+        asyncio.run(serve(config, SharedTags(TagImage(config.settings), segment.areas)))
+    finally:
+        segment.close()
+
+
+if __name__ == "__main__":  # run the package's copy, whose classes the pickled config names
+    from plc_runtime.server.tag_process import main as package_main
+
+    package_main()
