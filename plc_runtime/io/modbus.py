@@ -62,6 +62,17 @@ class ModbusTcpDriver:
             segment.close()
             raise
         self._segment, self._helper = segment, helper
+        self._first_inputs()
+
+    def _first_inputs(self) -> None:
+        """Wait up to the device timeout for a first read, so the first scan does not run on zeros
+        (an unreachable device: the runtime starts anyway, with the inputs at 0 and the device down)."""
+        assert self._helper is not None
+        self._helper.ring()
+        deadline = time.monotonic() + self.device.timeout_s
+        while self._inputs is None and self._helper.alive and time.monotonic() < deadline:
+            time.sleep(0.002)
+            self._take_inputs()
 
     def read_inputs(self, image: ProcessImage) -> None:
         self._take_inputs()

@@ -99,6 +99,24 @@ def test_inputs_and_outputs_reach_the_plant_over_modbus(plant, runtime):
     assert rt.devices()["plant"]["state"] == "ok"
 
 
+FIRST_SCAN = """
+PROGRAM MAIN
+VAR cart AT %IW0 : INT; first_cart : INT; scanned : BOOL; END_VAR
+IF NOT scanned THEN first_cart := cart; scanned := TRUE; END_IF;
+END_PROGRAM
+"""
+
+
+def test_the_first_scan_sees_the_devices_inputs_not_zeros(plant, tmp_path):
+    rt = realtime(load_project(write_project(tmp_path, FIRST_SCAN, port=plant())))
+    try:
+        rt.start()
+        assert wait_for(lambda: rt.read("scanned"))
+        assert rt.read("first_cart") > 5000  # the silva2013 rig's cart pot near mid-travel
+    finally:
+        rt.close()
+
+
 def test_a_device_polled_at_a_period_longer_than_its_timeout_stays_ok(plant, runtime):
     port = plant()
     rt = runtime(port, timeout=0.2, poll_ms=300)
