@@ -23,6 +23,7 @@ from plc_runtime.loader import UnknownVariable
 from plc_runtime.project import Project, ProjectError, load_project
 
 Closer = Callable[[], None]
+FROZEN_S = 1.0  # the tag server stops answering when the scan has not published for this long
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -202,7 +203,7 @@ def start_tag_server(runtime: Runtime, project: Project) -> Closer:
     from plc_runtime.server.modbus_tags import TagServer
     from plc_runtime.server.tagmap import TagSettings, WordOrder
 
-    server = TagServer(TagSettings(WordOrder(project.tags.word_order)))
+    server = TagServer(TagSettings(WordOrder(project.tags.word_order)), frozen_s=FROZEN_S)
     host, port = server.start(project.tags.host, project.tags.port)
     runtime.attach(server)
     print(f"runtime: tag server (Modbus TCP) on {host}:{port}", flush=True)

@@ -12,10 +12,11 @@ runtime must not depend on the simulator.
 from __future__ import annotations
 
 import json
+import time
 
 from plc_runtime.engine.hooks import RuntimeView
 from plc_runtime.io.shared import Helper, Segment
-from plc_runtime.server.tag_process import TABLE_HEAD, TagProcessConfig, area_sizes
+from plc_runtime.server.tag_process import BEAT, TABLE_HEAD, TagProcessConfig, area_sizes
 from plc_runtime.server.tagimage import TagImage
 from plc_runtime.server.tagmap import Table, TagDef, TagSettings
 
@@ -28,10 +29,15 @@ class TagServerError(OSError):
 
 
 class TagServer:
-    """The tag server: `start(host, port)` serves the image until `stop()`; port 0 picks a free port."""
+    """The tag server: `start(host, port)` serves the image until `stop()`; port 0 picks a free port.
 
-    def __init__(self, settings: TagSettings | None = None) -> None:
+    `frozen_s`: when nothing has been published for that long, requests wait unanswered until the
+    next publish, as a frozen PLC's would (None: always answer, e.g. for a server published by hand).
+    """
+
+    def __init__(self, settings: TagSettings | None = None, frozen_s: float | None = None) -> None:
         self.image = TagImage(settings)
+        self.frozen_s = frozen_s
         self.address: tuple[str, int] | None = None
         self._helper: Helper | None = None
         self._segment: Segment | None = None
@@ -65,16 +71,18 @@ class TagServer:
         if generation != self._sent:
             self._helper.send(("map", generation, self.image.tags, self.image.error))
             self._sent = generation
-        for table, area in zip(Table, self._segment.areas, strict=True):
+        *tables, beat = self._segment.areas
+        for table, area in zip(Table, tables, strict=True):
             raw = self.image.raw(table)
             area.write(TABLE_HEAD.pack(generation, len(raw)) + raw)
+        beat.write(BEAT.pack(time.monotonic()))
 
     def start(self, host: str = "127.0.0.1", port: int = 5502) -> tuple[str, int]:
         """Listen and return the bound (host, port); TagServerError when the address cannot be used."""
         if self._helper is not None:
             raise RuntimeError("the tag server is already running")
         segment = Segment(area_sizes())
-        config = TagProcessConfig(host, port, self.image.settings, segment.fd)
+        config = TagProcessConfig(host, port, self.image.settings, segment.fd, self.frozen_s)
         try:
             helper = Helper("plc_runtime.server.tag_process", config, "tag server", segment)
             try:

@@ -4,9 +4,10 @@ Started by server/modbus_tags.py. The runtime hands over the tag map as a messag
 (on start and after each deploy) and each published table through shared memory (io/shared.py,
 one area per table: generation, length, bytes); this process answers Modbus requests from its
 own TagImage, refreshed from those areas at each request, and passes every accepted write back
-as a JSON line on stdout. Refusals are Modbus exceptions (02 not a writable tag's address, 03 part
-of a tag or a value its type refuses), never a crash. End of file on stdin (the runtime stopped
-or died) closes the listener and ends the process.
+as a JSON line on stdout. With `frozen_s` set, a runtime that has not published for that long
+is frozen and requests wait until it publishes again. Refusals are Modbus exceptions (02 not a
+writable tag's address, 03 part of a tag or a value its type refuses), never a crash. End of
+file on stdin (the runtime stopped or died) closes the listener and ends the process.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import logging
 import os
 import struct
 import threading
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -42,11 +44,14 @@ FUNCTION_TABLES = {
 }
 TABLE_HEAD = struct.Struct("<QQ")  # generation, bytes
 TABLE_BYTES = {table: 65536 * (1 if table.bits else 2) for table in Table}
+BEAT = struct.Struct("<d")  # monotonic time of the last publish
+HOLD_S = 0.02  # how often a held request looks again whether the runtime publishes
 
 
 def area_sizes() -> list[int]:
-    """One area per table, in Table order, big enough for the whole Modbus address range."""
-    return [TABLE_HEAD.size + TABLE_BYTES[table] for table in Table]
+    """One area per table, in Table order, big enough for the whole Modbus address range; then
+    the heartbeat (the time of the last publish)."""
+    return [*(TABLE_HEAD.size + TABLE_BYTES[table] for table in Table), BEAT.size]
 
 
 @dataclass(frozen=True)
@@ -55,15 +60,27 @@ class TagProcessConfig:
     port: int
     settings: TagSettings
     segment: int  # file descriptor of the shared memory, inherited
+    frozen_s: float | None = None  # no publish for this long: requests wait (a frozen PLC)
 
 
 class SharedTags:
     """The serving side's TagImage, with each table reloaded when the runtime has published it."""
 
-    def __init__(self, image: TagImage, areas: list[Area]) -> None:
+    def __init__(self, image: TagImage, areas: list[Area], frozen_s: float | None) -> None:
         self.image = image
-        self.areas = dict(zip(Table, areas, strict=True))
+        *tables, self.beat = areas
+        self.areas = dict(zip(Table, tables, strict=True))
         self.loaded = dict.fromkeys(Table, -1)  # sequence of the area loaded last
+        self.frozen_s = frozen_s
+
+    async def live(self) -> None:
+        """Return once the runtime publishes: a frozen runtime (stopped by a debugger, SIGSTOP, a
+        hung scan thread) leaves requests unanswered, as a frozen PLC does, never stale values
+        answered as if current."""
+        if self.frozen_s is None:
+            return
+        while time.monotonic() - BEAT.unpack(self.beat.read()[1])[0] > self.frozen_s:
+            await asyncio.sleep(HOLD_S)
 
     def refresh(self, table: Table) -> None:
         area = self.areas[table]
@@ -96,6 +113,7 @@ class _TagContext(ModbusServerContext):
         self, device_id: int, func_code: int, address: int, count: int = 1
     ) -> list[int] | list[bool] | ExcCodes:
         table = FUNCTION_TABLES[func_code]
+        await self.tags.live()
         self.tags.refresh(table)
         result = self.tags.image.read(table, address, count)
         return ExcCodes(result) if isinstance(result, int) else result
@@ -104,6 +122,7 @@ class _TagContext(ModbusServerContext):
         self, device_id: int, func_code: int, address: int, values: Sequence[int] | Sequence[bool]
     ) -> ExcCodes | None:
         table = FUNCTION_TABLES[func_code]
+        await self.tags.live()
         self.tags.refresh(table)
         code = self.tags.image.write(table, address, list(values))
         if writes := self.tags.image.drain_writes():
@@ -145,7 +164,7 @@ def main() -> None:
     assert isinstance(config, TagProcessConfig)
     segment = Segment(area_sizes(), config.segment)
     try:
-        asyncio.run(serve(config, SharedTags(TagImage(config.settings), segment.areas)))
+        asyncio.run(serve(config, SharedTags(TagImage(config.settings), segment.areas, config.frozen_s)))
     finally:
         segment.close()
 

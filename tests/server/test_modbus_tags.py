@@ -6,10 +6,12 @@ import asyncio
 import contextlib
 import socket
 import threading
+import time
 from collections.abc import Awaitable, Callable
 
 import pytest
-from pymodbus.client import AsyncModbusTcpClient
+from pymodbus.client import AsyncModbusTcpClient, ModbusTcpClient
+from pymodbus.exceptions import ModbusIOException
 
 from plc_runtime.server.modbus_tags import TagServer, TagServerError
 from plc_runtime.server.tagmap import AUTO_START, STATUS_START, TagSettings, WordOrder
@@ -231,3 +233,26 @@ def test_a_busy_port_is_one_clear_error_and_stop_closes_the_port_and_connections
     again = TagServer()
     assert again.start(host, port) == (host, port)  # the port is free again
     again.stop()
+
+
+def test_a_server_whose_runtime_stops_publishing_stops_answering_until_it_publishes_again():
+    server = TagServer(frozen_s=0.3)
+    server.start("127.0.0.1", 0)
+    try:
+        plc = Plc(SOURCE, server, STATUS)
+        plc.scan()
+        host, port = server.address
+        client = ModbusTcpClient(host, port=port, timeout=1.5, retries=0)
+        assert client.connect()
+        assert not client.read_holding_registers(0, count=1).isError()  # answered while publishing
+        time.sleep(0.5)  # the runtime froze
+        with pytest.raises(ModbusIOException):
+            client.read_holding_registers(0, count=1)  # no answer, as from a frozen PLC
+        client.close()
+        plc.scan()  # publishing again
+        client = ModbusTcpClient(host, port=port, timeout=1.5, retries=0)
+        assert client.connect()
+        assert client.read_holding_registers(0, count=1).registers == [(-300) & 0xFFFF]
+        client.close()
+    finally:
+        server.stop()
