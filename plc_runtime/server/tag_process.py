@@ -28,7 +28,7 @@ from pymodbus.server import ModbusTcpServer
 
 from plc_runtime.io.shared import Area, Segment, helper_config, messages, say
 from plc_runtime.server.tagimage import TagImage
-from plc_runtime.server.tagmap import Table, TagSettings
+from plc_runtime.server.tagmap import Table, TagDef, TagSettings
 
 FUNCTION_TABLES = {
     1: Table.COIL,
@@ -64,7 +64,10 @@ class TagProcessConfig:
 
 
 class SharedTags:
-    """The serving side's TagImage, with each table reloaded when the runtime has published it."""
+    """The serving side's TagImage, with each table reloaded when the runtime has published it.
+
+    A new map (after a deploy) is taken up with the first table published for it, so until then
+    the old map and its values are served, never a new map's tables before their values."""
 
     def __init__(self, image: TagImage, areas: list[Area], frozen_s: float | None) -> None:
         self.image = image
@@ -72,6 +75,10 @@ class SharedTags:
         self.areas = dict(zip(Table, tables, strict=True))
         self.loaded = dict.fromkeys(Table, -1)  # sequence of the area loaded last
         self.frozen_s = frozen_s
+        self.pending: tuple[list[TagDef], int, str | None] | None = None
+
+    def offer(self, tags: list[TagDef], generation: int, error: str | None) -> None:
+        self.pending = (tags, generation, error)
 
     async def live(self) -> None:
         """Return once the runtime publishes: a frozen runtime (stopped by a debugger, SIGSTOP, a
@@ -84,12 +91,17 @@ class SharedTags:
 
     def refresh(self, table: Table) -> None:
         area = self.areas[table]
-        if area.seq == self.loaded[table] or self.image.generation is None:
+        if area.seq == self.loaded[table]:
             return
-        size = self.image.table_bytes(table)
-        seq, data = area.read(TABLE_HEAD.size + size)
-        generation, length = TABLE_HEAD.unpack_from(data)
-        if generation == self.image.generation and length == size:  # else: published for another map
+        generation, length = TABLE_HEAD.unpack(area.read(TABLE_HEAD.size)[1])
+        if self.pending is not None and generation == self.pending[1]:
+            self.image.serve(*self.pending)
+            self.pending = None
+            self.loaded = dict.fromkeys(Table, -1)
+        if generation != self.image.generation:
+            return  # published for a map not received yet: keep serving the one before
+        seq, data = area.read(TABLE_HEAD.size + length)
+        if TABLE_HEAD.unpack_from(data) == (generation, length):
             self.image.load(table, data[TABLE_HEAD.size :])
             self.loaded[table] = seq
 
@@ -143,7 +155,7 @@ async def serve(config: TagProcessConfig, tags: SharedTags) -> None:
     def read_messages() -> None:
         for kind, generation, map_, error in messages():
             if kind == "map":
-                loop.call_soon_threadsafe(tags.image.serve, map_, generation, error)
+                loop.call_soon_threadsafe(tags.offer, map_, generation, error)
         loop.call_soon_threadsafe(closed.set)
 
     threading.Thread(target=read_messages, name="tag-map", daemon=True).start()

@@ -1,0 +1,59 @@
+"""The tag server process's side of the shared tables: a new map is served only with its values."""
+
+from __future__ import annotations
+
+from plc_runtime.io.shared import Segment
+from plc_runtime.loader import load_sources
+from plc_runtime.server.modbus_tags import TagServer
+from plc_runtime.server.tag_process import SharedTags, area_sizes
+from plc_runtime.server.tagimage import ILLEGAL_ADDRESS, TagImage
+from plc_runtime.server.tagmap import Table
+from tests.server.plc import InstanceView
+
+HR = Table.HOLDING_REGISTER
+OLD = "PROGRAM P VAR a AT %MW0 : INT := 7; END_VAR END_PROGRAM"
+NEW = "PROGRAM P VAR b AT %MW0 : INT := 8; c AT %MW1 : INT := 9; END_VAR END_PROGRAM"
+
+
+def view(source: str, generation: int) -> InstanceView:
+    v = InstanceView(load_sources({"p.st": source}).instantiate())
+    v.generation = generation
+    return v
+
+
+def test_a_new_map_is_served_from_the_first_tables_published_for_it():
+    runtime_side = TagServer()
+    segment = Segment(area_sizes())
+    runtime_side._segment = segment
+    runtime_side._helper = _Pipe()
+    served = SharedTags(TagImage(), segment.areas, None)
+    try:
+        assert served.image.read(HR, 1024, 1) == ILLEGAL_ADDRESS  # nothing published yet
+        runtime_side.publish(view(OLD, 1))
+        _, generation, tags, error = runtime_side._helper.sent[-1]
+        served.offer(tags, generation, error)
+        served.refresh(HR)
+        assert served.image.read(HR, 1024, 1) == [7]
+        # The new map reaches the server before the runtime has published the tables for it:
+        new = view(NEW, 2)
+        runtime_side.image.publish(new)
+        served.offer(runtime_side.image.tags, 2, None)
+        served.refresh(HR)
+        assert served.image.read(HR, 1024, 1) == [7]  # the old map and its values, not zeros
+        assert served.image.read(HR, 1025, 1) == ILLEGAL_ADDRESS
+        runtime_side.publish(new)
+        served.refresh(HR)
+        assert served.image.read(HR, 1024, 2) == [8, 9]
+    finally:
+        runtime_side._segment = runtime_side._helper = None
+        segment.close()
+
+
+class _Pipe:
+    """Stands for the server process's stdin: records the map messages."""
+
+    def __init__(self) -> None:
+        self.sent: list[tuple] = []
+
+    def send(self, message: tuple) -> None:
+        self.sent.append(message)
