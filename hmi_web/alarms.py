@@ -5,6 +5,11 @@ its device. An occurrence goes active_unack -> active_ack -> (cleared: gone) or 
 cleared_unack -> (acked: gone); returning while cleared_unack makes it active_unack again. Every
 transition is a row of the alarm history in SQLite. Values of a tag whose quality is not good do
 not change its alarms (a lost link is its own alarm).
+
+The `alarms` table holds each occurrence with its state as columns (cleared_at, acked_by/acked_at),
+updated at every transition, so a restarted HMI takes up the open occurrences where the last one
+left them: unacknowledged stays unacknowledged until someone acks it, and an occurrence recorded as
+active stays active until the condition is evaluated on a live value.
 """
 
 from __future__ import annotations
@@ -29,6 +34,12 @@ CREATE TABLE IF NOT EXISTS alarm_events (
     t INTEGER NOT NULL, value REAL, user TEXT, message TEXT NOT NULL, severity TEXT NOT NULL
 );
 CREATE INDEX IF NOT EXISTS alarm_events_t ON alarm_events (t);
+CREATE INDEX IF NOT EXISTS alarms_name ON alarms (name, id);
+"""
+# The newest occurrence of each alarm name that is still listed: active, or cleared but not acked.
+OPEN_OCCURRENCES = """
+SELECT name, id, value, raised_at, cleared_at, acked_by, acked_at FROM alarms
+WHERE id IN (SELECT MAX(id) FROM alarms GROUP BY name) AND (cleared_at IS NULL OR acked_by IS NULL)
 """
 HISTORY_COLUMNS = ("id", "alarm", "name", "event", "t", "value", "user", "message", "severity")
 LIMITS = (
@@ -153,6 +164,19 @@ class Alarms:
         self.db = db
         self.points = points
         db.executescript(SCHEMA)
+        self._restore()
+
+    def _restore(self) -> None:
+        """Adopt the open occurrences recorded by a previous run (names no longer configured stay out)."""
+        by_name = {p.name: p for p in self.points}
+        for name, *row in self.db.execute(OPEN_OCCURRENCES).fetchall():
+            point = by_name.get(name)
+            if point is None:
+                continue
+            alarm_id, value, raised_at, cleared_at, acked_by, acked_at = row
+            point.active = cleared_at is None
+            state = ("active_" if point.active else "cleared_") + ("ack" if acked_by else "unack")
+            point.occurrence = Occurrence(alarm_id, state, value, raised_at, cleared_at, acked_by, acked_at)
 
     def evaluate(self, tags: TagDB, links: dict[str, bool], now_ms: int) -> bool:
         """Apply the current values; True when the active list changed."""

@@ -14,7 +14,7 @@ import secrets
 import sys
 from pathlib import Path
 
-from hmi_web.config import ROLES, ConfigError, load_config
+from hmi_web.config import MIMIC_RIGS, ROLES, ConfigError, load_config
 from hmi_web.poller import Endpoint
 from hmi_web.store import open_db
 from hmi_web.users import UserError, Users
@@ -57,6 +57,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="FILE",
         help="HMI configuration (TOML; default hmi_web/default.toml)",
     )
+    parser.add_argument(
+        "--rig",
+        default=None,
+        choices=sorted(MIMIC_RIGS),
+        help="the rig the overview draws (default: the configuration's [mimic] rig, silva2013)",
+    )
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="HTTP port (default 8080)")
     parser.add_argument(
@@ -92,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         flush=True,
     )
     try:
-        config = load_config(args.config)
+        config = load_config(args.config, args.rig)
         plc = Endpoint.parse(args.plc, 5502)
         plant = Endpoint.parse(args.plant, 5020) if args.plant else None
     except (ConfigError, ValueError) as exc:

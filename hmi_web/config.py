@@ -1,4 +1,5 @@
-"""The HMI's TOML configuration: poll rates, historian, per-tag display and write rules, alarms.
+"""The HMI's TOML configuration: poll rates, historian, sessions, the rig's mimic, per-tag display
+and write rules, alarms.
 
 Read once at start and checked key by key, so a mistake is one sentence naming the file and the key
 before anything connects. docs/hmi.md describes every key; hmi_web/default.toml is the shipped file.
@@ -7,7 +8,7 @@ before anything connects. docs/hmi.md describes every key; hmi_web/default.toml 
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -54,12 +55,40 @@ class AlarmDef:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """The supervised rig's geometry as the overview draws it (cm, V); limit_cm None: no travel limit."""
+
+    rig: str
+    rail_cm: float  # whole rail drawn
+    stop_cm: float  # end stops at +-stop_cm
+    limit_cm: float | None  # the program's travel limits, marked at +-limit_cm
+    rod_cm: float  # pivot to the rod's tip
+    volts_max: float  # the motor-voltage bar spans -volts_max..+volts_max
+    theta_sign: int  # +1: a positive angle leans the rod toward +x, -1: toward -x
+    fell_deg: float  # without a rod-fell tag, the rod is drawn fallen beyond this angle
+
+
+# Per-rig defaults, from plant_sim/rigs/*.toml (hmi_web does not import plant_sim; a test compares).
+MIMIC_RIGS = {
+    # x_stop 0.16 m, the program trips at +-15 cm, v_max 10 V. The seed gives no rod length: 34.3 cm is
+    # the simple pendulum of the identified swing frequency, g / rod_wn2 = 9.81 / 28.62 m.
+    "silva2013": Mimic("silva2013", 38.0, 16.0, 15.0, 34.3, 10.0, 1, 45.0),
+    # x_stop 0.25 m, no travel trip in quanser_ip02.st, v_max 24 V (the drive's range), positive alpha
+    # leans toward -x; rod 2 lp = 35.6 cm (uniform rod, lp = 0.1778 m pivot to centre of mass).
+    "quanser_ip02": Mimic("quanser_ip02", 56.0, 25.0, None, 35.6, 24.0, -1, 45.0),
+}
+DEFAULT_RIG = "silva2013"
+
+
+@dataclass(frozen=True)
 class Config:
     plc_ms: int = 50
     plant_ms: int = 100
     timeout_ms: int = 500
     retention_h: float = 24.0
     memory_s: float = 300.0
+    idle_min: float = 30.0
+    mimic: Mimic = MIMIC_RIGS[DEFAULT_RIG]
     display: dict[str, Display] = field(default_factory=dict)
     alarms: tuple[AlarmDef, ...] = ()
 
@@ -67,7 +96,19 @@ class Config:
 _SECTIONS = {
     "poll": {"plc_ms": int, "plant_ms": int, "timeout_ms": int},
     "historian": {"retention_h": (int, float), "memory_s": (int, float)},
+    "session": {"idle_min": (int, float)},
 }
+_MIMIC_KEYS = {
+    "rig": str,
+    "rail_cm": (int, float),
+    "stop_cm": (int, float),
+    "limit_cm": (int, float),
+    "rod_cm": (int, float),
+    "volts_max": (int, float),
+    "theta_sign": int,
+    "fell_deg": (int, float),
+}
+MAX_IDLE_MIN = 7 * 24 * 60
 _DISPLAY_KEYS = {
     "unit": str,
     "scale": (int, float),
@@ -95,8 +136,9 @@ _ALARM_KEYS = {
 }
 
 
-def load_config(path: Path | None = None) -> Config:
-    """The file's configuration (the shipped default.toml when no path is given)."""
+def load_config(path: Path | None = None, rig: str | None = None) -> Config:
+    """The file's configuration (the shipped default.toml when no path is given); `rig` (plclab hmi
+    --rig) stands for the file's [mimic] rig."""
     path = path or DEFAULT_FILE
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -104,11 +146,11 @@ def load_config(path: Path | None = None) -> Config:
         raise ConfigError(f"{path}: cannot read it ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return parse_config(data, str(path))
+    return parse_config(data, str(path), rig)
 
 
-def parse_config(data: dict[str, Any], where: str) -> Config:
-    known = {*_SECTIONS, "display", "alarms"}
+def parse_config(data: dict[str, Any], where: str, rig: str | None = None) -> Config:
+    known = {*_SECTIONS, "mimic", "display", "alarms"}
     for key in data:
         if key not in known:
             raise ConfigError(f"{where}: unknown section [{key}] (sections: {', '.join(sorted(known))})")
@@ -117,6 +159,9 @@ def parse_config(data: dict[str, Any], where: str) -> Config:
         flat |= _checked(data.get(section, {}), keys, f"{where}: [{section}]")
     if flat.get("plc_ms", 50) < 10 or flat.get("plant_ms", 100) < 10:
         raise ConfigError(f"{where}: [poll] periods must be at least 10 ms, not to load the PLC")
+    if not 1 <= flat.get("idle_min", 30.0) <= MAX_IDLE_MIN:
+        raise ConfigError(f"{where}: [session] idle_min must be within 1..{MAX_IDLE_MIN} (minutes)")
+    mimic = parse_mimic(data.get("mimic", {}), f"{where}: [mimic]", rig)
     display = {}
     for name, table in data.get("display", {}).items():
         values = _checked(table, _DISPLAY_KEYS, f'{where}: [display."{name}"]')
@@ -140,7 +185,29 @@ def parse_config(data: dict[str, Any], where: str) -> Config:
         if alarm.severity and alarm.severity not in SEVERITIES:
             raise ConfigError(f"{here} ({alarm.name}): severity must be one of {', '.join(SEVERITIES)}")
         alarms.append(alarm)
-    return Config(display=display, alarms=tuple(alarms), **flat)
+    return Config(mimic=mimic, display=display, alarms=tuple(alarms), **flat)
+
+
+def parse_mimic(table: Any, where: str, rig: str | None = None) -> Mimic:
+    """The rig's defaults (MIMIC_RIGS) with the table's keys over them; limit_cm = 0 means none."""
+    values = _checked(table, _MIMIC_KEYS, where)
+    file_rig = values.pop("rig", DEFAULT_RIG)
+    name = rig or file_rig  # plclab hmi --rig stands for the file's rig
+    if name not in MIMIC_RIGS:
+        raise ConfigError(f"{where}: unknown rig {name!r} (rigs: {', '.join(MIMIC_RIGS)})")
+    if values.get("limit_cm") == 0:
+        values["limit_cm"] = None
+    mimic = replace(MIMIC_RIGS[name], **values)
+    lengths = (mimic.rail_cm, mimic.stop_cm, mimic.rod_cm, mimic.volts_max, mimic.fell_deg)
+    if min(lengths) <= 0 or (mimic.limit_cm is not None and mimic.limit_cm < 0):
+        raise ConfigError(f"{where}: lengths, volts_max and fell_deg must be positive")
+    if mimic.stop_cm > mimic.rail_cm / 2:
+        raise ConfigError(f"{where}: stop_cm ({mimic.stop_cm:g}) must lie on the rail (at most rail_cm / 2)")
+    if mimic.limit_cm is not None and mimic.limit_cm > mimic.stop_cm:
+        raise ConfigError(f"{where}: limit_cm ({mimic.limit_cm:g}) must lie inside the end stops (stop_cm)")
+    if mimic.theta_sign not in (1, -1):
+        raise ConfigError(f"{where}: theta_sign must be 1 or -1")
+    return mimic
 
 
 def _checked(table: Any, keys: dict[str, Any], where: str) -> dict[str, Any]:

@@ -22,6 +22,7 @@ from hmi_web.config import Config
 from hmi_web.engineering import RIG_TAGS, EngineeringClient, Rig, UpstreamError
 from hmi_web.historian import Historian
 from hmi_web.poller import DevicePoller, Endpoint, now_ms
+from hmi_web.retry import Backoff, LinkLog
 from hmi_web.store import open_db
 from hmi_web.tagdb import Quality, Tag, TagDB, TagDef, TagListError, load_tag_list
 from hmi_web.users import Users
@@ -31,7 +32,6 @@ PLC_GAP = 32  # unused addresses read through in one request (the tag server rea
 RIG_GAP = 0  # the rig's map refuses reads across gaps
 STATUS_PERIOD_S = 1.0
 FLUSH_PERIOD_S = 1.0
-MAP_RETRY_S = 2.0
 STOP_TIMEOUT_S = 3.0
 PLC_STATES = {0: "STOP", 1: "RUN", 2: "FAULT"}
 
@@ -75,11 +75,12 @@ class Hmi:
         config = settings.config
         self.db = TagDB()
         store = open_db(settings.data / "hmi.sqlite", "")
-        self.users = Users(store)
+        self.users = Users(store, config.idle_min * 60)
         self.audit = Audit(store)
         self.historian = Historian(settings.data / "history.sqlite", config.retention_h, config.memory_s)
         self.alarms = Alarms(store, builtin_points(settings.plant is not None) + points_from(config.alarms))
         self.engineering = EngineeringClient(settings.api) if settings.api else None
+        self.api_link = LinkLog(log, f"the engineering API at {settings.api} answers again")
         self.subscribers: set[Subscriber] = set()
         self.plc_poller = DevicePoller(
             "plc", settings.plc, self.db, config.plc_ms, config.timeout_ms, self.on_poll
@@ -128,13 +129,17 @@ class Hmi:
 
     async def _start_plc(self) -> None:
         """The PLC's map (file, or the API until it answers), then poll it."""
+        backoff, bad_map = Backoff(), LinkLog(log, "the PLC's tag map is loaded")
         while True:
             try:
                 defs = await self.load_map()
                 break
-            except (UpstreamError, TagListError) as exc:
-                log.warning("%s; retrying in %.0f s", exc, MAP_RETRY_S)
-                await asyncio.sleep(MAP_RETRY_S)
+            except UpstreamError as exc:  # the same link as the status loop's: one line for both
+                self.api_link.failed(str(exc))
+            except TagListError as exc:
+                bad_map.failed(str(exc))
+            await asyncio.sleep(backoff.delay())
+        bad_map.succeeded()
         self.set_plc_map(defs)
         await self.plc_poller.run()
 
@@ -163,15 +168,22 @@ class Hmi:
                 log.exception("historian: writing samples failed")
 
     async def _status_loop(self) -> None:
+        """The runtime's status every second while the API answers; with backoff while it does not."""
         assert self.engineering is not None
+        backoff = Backoff()
         while True:
             try:
                 reply = await self.engineering.call("GET", "/api/status")
                 self.api_status = reply.body if reply.status == 200 else None
-            except UpstreamError:
+                self.api_link.succeeded()
+                backoff.reset()
+                delay = STATUS_PERIOD_S
+            except UpstreamError as exc:
                 self.api_status = None
+                self.api_link.failed(str(exc))
+                delay = backoff.delay()
             self._publish_plc()
-            await asyncio.sleep(STATUS_PERIOD_S)
+            await asyncio.sleep(delay)
 
     # ---- poll results --------------------------------------------------------------------------------
 

@@ -1,7 +1,11 @@
 """Users, roles, scrypt password hashes, and the sessions (with their CSRF tokens) of logged-in users.
 
-Sessions live in memory: a restart of the HMI logs everyone out, which is the safe side. Every
-login checks a hash, for an unknown user too, so the answer time does not tell which names exist.
+Sessions are rows of the same SQLite file as the users, so a restart of the HMI logs nobody out.
+A row holds the SHA-256 of the cookie's token (a copy of the file does not give usable cookies),
+the user, the CSRF token and the idle expiry; the role is read from the user's row at every check,
+so a role change applies to open sessions at once, and deleting a user or setting a new password
+ends the user's sessions, also when another process (`plclab hmi --add-user`) does it. Every login
+checks a hash, for an unknown user too, so the answer time does not tell which names exist.
 """
 
 from __future__ import annotations
@@ -12,7 +16,8 @@ import secrets
 import sqlite3
 import threading
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from hmi_web.config import ROLES
 
@@ -20,9 +25,16 @@ SCHEMA = """
 CREATE TABLE IF NOT EXISTS users (
     name TEXT PRIMARY KEY, role TEXT NOT NULL, salt BLOB NOT NULL, hash BLOB NOT NULL
 );
+CREATE TABLE IF NOT EXISTS sessions (
+    token_hash BLOB PRIMARY KEY, user TEXT NOT NULL, csrf TEXT NOT NULL, expires_s REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS sessions_user ON sessions (user);
 """
 SCRYPT = {"n": 2**14, "r": 8, "p": 1, "dklen": 32, "maxmem": 64 * 1024 * 1024}
-SESSION_IDLE_S = 12 * 3600
+DEFAULT_IDLE_S = 30 * 60
+# A session's expiry is pushed on (written) at most this often: an open WebSocket re-checks every 5 s,
+# which must not become a disk write every 5 s. A session thus ends up to this much before idle_s.
+REFRESH_S = 60.0
 MIN_PASSWORD = 8
 
 
@@ -38,13 +50,17 @@ def rank(role: str) -> int:
     return ROLES.index(role)
 
 
-@dataclass
+def token_hash(token: str) -> bytes:
+    """Tokens are 256 random bits: a plain SHA-256 cannot be reversed, no slow hash is needed."""
+    return hashlib.sha256(token.encode()).digest()
+
+
+@dataclass(frozen=True)
 class Session:
     user: str
     role: str
-    token: str = field(default_factory=lambda: secrets.token_urlsafe(32))
-    csrf: str = field(default_factory=lambda: secrets.token_urlsafe(32))
-    seen: float = field(default_factory=time.monotonic)
+    token: str  # the cookie's value; only its hash is stored
+    csrf: str
 
     def allows(self, role: str) -> bool:
         return rank(self.role) >= rank(role)
@@ -54,11 +70,14 @@ class Session:
 
 
 class Users:
-    """The user table and the live sessions."""
+    """The user table and the sessions; `clock` is the wall clock (expiries must survive a restart)."""
 
-    def __init__(self, db: sqlite3.Connection) -> None:
+    def __init__(
+        self, db: sqlite3.Connection, idle_s: float = DEFAULT_IDLE_S, clock: Callable[[], float] = time.time
+    ) -> None:
         self.db = db
-        self.sessions: dict[str, Session] = {}
+        self.idle_s = idle_s
+        self.clock = clock
         self._lock = threading.Lock()
         self._dummy = hash_password("", b"0" * 16)
         db.executescript(SCHEMA)
@@ -87,11 +106,12 @@ class Users:
         if len(password) < MIN_PASSWORD:
             raise UserError(f"password must have at least {MIN_PASSWORD} characters")
         salt = secrets.token_bytes(16)
+        hashed = hash_password(password, salt)  # outside the lock: session checks wait on it
         with self._lock:
             self.db.execute(
                 "INSERT INTO users (name, role, salt, hash) VALUES (?, ?, ?, ?) ON CONFLICT(name) "
                 "DO UPDATE SET role = excluded.role, salt = excluded.salt, hash = excluded.hash",
-                (name, role, salt, hash_password(password, salt)),
+                (name, role, salt, hashed),
             )
             self._drop_sessions(name)
 
@@ -111,29 +131,43 @@ class Users:
         role, salt, stored = row
         if not hmac.compare_digest(hash_password(password, salt), stored):
             return None
-        session = Session(name, role)
+        session = Session(name, role, secrets.token_urlsafe(32), secrets.token_urlsafe(32))
+        now = self.clock()
         with self._lock:
-            self.sessions[session.token] = session
+            self.db.execute("DELETE FROM sessions WHERE expires_s < ?", (now,))
+            self.db.execute(
+                "INSERT INTO sessions (token_hash, user, csrf, expires_s) VALUES (?, ?, ?, ?)",
+                (token_hash(session.token), name, session.csrf, now + self.idle_s),
+            )
         return session
 
     def session(self, token: str | None) -> Session | None:
-        """The live session of a cookie value, refreshed; None when unknown or idle too long."""
+        """The session of a cookie value, its expiry pushed on; None if unknown, expired or its user gone."""
         if not token:
             return None
-        session = self.sessions.get(token)
-        if session is None:
+        key = token_hash(token)
+        row = self.db.execute(
+            "SELECT s.user, u.role, s.csrf, s.expires_s FROM sessions s JOIN users u ON u.name = s.user "
+            "WHERE s.token_hash = ?",
+            (key,),
+        ).fetchone()
+        if row is None:
             return None
-        now = time.monotonic()
-        if now - session.seen > SESSION_IDLE_S:
+        user, role, csrf, expires = row
+        now = self.clock()
+        if now > expires:
             self.logout(token)
             return None
-        session.seen = now
-        return session
+        if now + self.idle_s - expires > REFRESH_S:
+            with self._lock:
+                self.db.execute(
+                    "UPDATE sessions SET expires_s = ? WHERE token_hash = ?", (now + self.idle_s, key)
+                )
+        return Session(user, role, token, csrf)
 
     def logout(self, token: str) -> None:
         with self._lock:
-            self.sessions.pop(token, None)
+            self.db.execute("DELETE FROM sessions WHERE token_hash = ?", (token_hash(token),))
 
     def _drop_sessions(self, name: str) -> None:
-        for token in [t for t, s in self.sessions.items() if s.user == name]:
-            del self.sessions[token]
+        self.db.execute("DELETE FROM sessions WHERE user = ?", (name,))

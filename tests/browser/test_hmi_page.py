@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from pymodbus.client import ModbusTcpClient
 
-from tests.browser.conftest import PASSWORD, Bench, shot
+from tests.browser.conftest import Bench, shot
 
 LIVE_S = 8.0  # the longest a test waits for the plant to do something
 KINDS = {
@@ -129,6 +129,9 @@ def test_overview_tags_and_trend_show_live_values(bench: Bench, login) -> None:
         f"{read_tag(bench, 'PENDULUM.RUNNING')} (False: the loop opened, see the runtime's log)"
     )
     assert "bad" not in (page.get_attribute('[data-readout="x"]', "class") or "")
+    # the mimic is drawn from the HMI's [mimic] geometry (default silva2013): +-15 cm limits marked
+    assert page.get_attribute("#screen-overview svg[data-rig]", "data-rig") == "silva2013"
+    assert "+15 cm limit" in (page.text_content("#screen-overview svg[data-rig]") or "")
     shot(page, "overview")
 
     page.click("a[data-screen=tags]")
@@ -380,8 +383,9 @@ def replaced_hmi() -> Iterator[list[subprocess.Popen]]:
 
 
 def test_the_page_recovers_from_a_restart_of_the_hmi(bench: Bench, login, replaced_hmi, tmp_path) -> None:
-    """The HMI restarts on the same port and data directory: the page says the link is lost, then that
-    the session ended (sessions live in the HMI's memory), and after a new log-in values move again."""
+    """The HMI restarts on the same port and data directory: the page says the link is lost, then
+    reconnects by itself in the same session (sessions are kept in the HMI's SQLite file), and values
+    move again without a new log-in."""
     page = login("viewer")
     page.click("a[data-screen=tags]")
     cycles = "_TASK.CONTROL.CYCLES"
@@ -401,17 +405,10 @@ def test_the_page_recovers_from_a_restart_of_the_hmi(bench: Bench, login, replac
         time.sleep(0.1)
     with open(tmp_path / "hmi-restarted.log", "w") as out:
         replaced_hmi.append(subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=subprocess.STDOUT))
-    page.wait_for_selector("#login:not([hidden])", timeout=4 * LIVE_S * 1000)
-    assert page.inner_text("#login-msg") == "Your session has ended; log in again."
-    assert page.is_hidden("#app")
-    shot(page, "session-ended")
-
-    page.fill("#login-user", "viewer")
-    page.fill("#login-pass", PASSWORD)
-    page.click("#login-form button[type=submit]")
-    page.wait_for_selector("#app:not([hidden])")
-    page.wait_for_function("document.querySelector('#st-link b').textContent === 'connected'")
-    page.click("a[data-screen=tags]")
+    page.wait_for_function(
+        "document.querySelector('#st-link b').textContent === 'connected'", timeout=4 * LIVE_S * 1000
+    )
+    assert page.is_hidden("#login") and page.is_visible("#app")
     page.wait_for_selector(f'#screen-tags tr[data-tag="{cycles}"] td.q-good', timeout=LIVE_S * 1000)
     first = int(cell(page, cycles, "value"))
     page.wait_for_function(

@@ -3,6 +3,7 @@ its session is logged out, deleted or expired, also while no update would wake t
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from dataclasses import replace
 
@@ -11,9 +12,9 @@ from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from hmi_web import app as app_module
-from hmi_web import users as users_module
 from hmi_web.app import COOKIE, create_app
 from hmi_web.poller import Endpoint
+from hmi_web.users import token_hash
 from tests.hmi.conftest import free_port, login, make_hmi
 
 RECHECK_S = 0.2  # instead of 5 s: the test waits for a re-check, not for the clock
@@ -72,7 +73,8 @@ def test_an_open_websocket_is_closed_when_its_session_ends(quiet_client: TestCli
         elif end == "deleted":
             users.delete("ada")
         else:  # idle longer than the expiry (the clock moved on, not the test)
-            users.sessions[token].seen -= users_module.SESSION_IDLE_S + 1
+            users.clock = lambda: time.time() + users.idle_s + 1
         assert closed_code(ws) == 4401
-    assert token not in users.sessions
+    rows = users.db.execute("SELECT COUNT(*) FROM sessions WHERE token_hash = ?", (token_hash(token),))
+    assert rows.fetchone()[0] == 0  # the session's row is gone, not only refused
     assert not c.hmi.subscribers

@@ -32,6 +32,3 @@ export const OPERATOR = {
   period: ["PENDULUM.SETPOINTPERIOD"],
   setpoint: ["PENDULUM.SETPOINT"],
 };
-
-// The rig's geometry as drawn (silva2013, docs/plant-io.md): end stops and the program's travel limits.
-export const RIG = { stopCm: 16, limitCm: 15, voltsMax: 10, fellDeg: 45 };

@@ -1,95 +1,135 @@
 // Overview: the animated mimic of the cart-pendulum rig, its indicators, the PLC state and the
 // active alarms. Drawn once in SVG; each frame only moves the cart, turns the rod and sizes the bar.
 
+import { get } from "./api.js";
 import { renderActive } from "./alarms.js";
-import { MIMIC, RIG } from "./bindings.js";
+import { MIMIC } from "./bindings.js";
 import * as catalog from "./catalog.js";
 import { h, svg } from "./dom.js";
 import * as live from "./live.js";
 
+// The rig's geometry (GET /api/mimic: the HMI configuration's [mimic], docs/hmi.md) sets the scale:
+// one scale (px per cm) for both axes, so rail, stops, limits and rod keep their proportions. It fills
+// the width with the rail unless the rod would be taller than ROD_MAX_PX; then all is drawn smaller.
 const W = 800;
 const CENTER = W / 2;
-const RAIL_Y = 214;
-const RANGE_CM = 19; // drawn each side of the centre
-const PX_PER_CM = (W / 2 - 40) / RANGE_CM;
-const ROD_PX = 140;
-const BAR = { y: 342, half: 250, height: 16 };
+const TOP = 44; // room for the limit captions above the rod
+const ROD_MAX_PX = 280;
+const CART = { width: 76, height: 28 };
+const BAR = { below: 84, half: 250, height: 16 };
 
-const px = (cm) => CENTER + cm * PX_PER_CM;
 const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
 
-function drawRail() {
-  const g = svg("g");
-  for (let cm = -15; cm <= 15; cm += 5) {
-    g.append(
-      svg("line", { class: "tick", x1: px(cm), x2: px(cm), y1: RAIL_Y + 6, y2: RAIL_Y + 14 }),
-      svg("text", { class: "tick-label", x: px(cm), y: RAIL_Y + 28 }, `${cm}`),
+function layout(geo) {
+  const halfRail = geo.rail_cm / 2;
+  const scale = Math.min((W / 2 - 40) / halfRail, ROD_MAX_PX / geo.rod_cm);
+  const rodPx = geo.rod_cm * scale;
+  const railY = TOP + rodPx + CART.height + 8;
+  const barY = railY + BAR.below;
+  return {
+    ...geo,
+    halfRail,
+    rodPx,
+    railY,
+    pivotY: railY - CART.height - 8,
+    barY,
+    height: barY + 38,
+    px: (cm) => CENTER + clamp(cm, -halfRail, halfRail) * scale,
+  };
+}
+
+function drawRail(g) {
+  const { px, railY } = g;
+  const group = svg("g");
+  const step = g.halfRail > 20 ? 10 : 5;
+  const last = Math.floor(g.halfRail / step) * step;
+  for (let cm = -last; cm <= last; cm += step) {
+    group.append(
+      svg("line", { class: "tick", x1: px(cm), x2: px(cm), y1: railY + 6, y2: railY + 14 }),
+      svg("text", { class: "tick-label", x: px(cm), y: railY + 28 }, `${cm}`),
     );
   }
   for (const side of [-1, 1]) {
-    g.append(
-      svg("line", { class: "limit", x1: px(side * RIG.limitCm), x2: px(side * RIG.limitCm), y1: 20, y2: RAIL_Y + 4 }),
+    group.append(
       svg("rect", {
         class: "stop",
-        x: px(side * RIG.stopCm) + (side < 0 ? -10 : 0),
-        y: RAIL_Y - 26,
+        x: px(side * g.stop_cm) + (side < 0 ? -10 : 0),
+        y: railY - 26,
         width: 10,
         height: 30,
       }),
     );
+    if (g.limit_cm === null) continue;
+    const x = px(side * g.limit_cm);
+    group.append(
+      svg("line", { class: "limit", x1: x, x2: x, y1: 20, y2: railY + 4 }),
+      svg(
+        "text",
+        { class: "caption", x: x + side * -4, y: 34, "text-anchor": side < 0 ? "start" : "end" },
+        `${side < 0 ? "−" : "+"}${g.limit_cm} cm limit`,
+      ),
+    );
   }
-  g.append(
-    svg("line", { class: "rail", x1: px(-RANGE_CM), x2: px(RANGE_CM), y1: RAIL_Y + 2, y2: RAIL_Y + 2 }),
-    svg("text", { class: "caption", x: px(-RIG.limitCm) + 4, y: 34 }, "−15 cm limit"),
-    svg("text", { class: "caption", x: px(RIG.limitCm) - 4, y: 34, "text-anchor": "end" }, "+15 cm limit"),
-    svg("text", { class: "tick-label", x: CENTER, y: RAIL_Y + 42 }, "cart position, cm"),
+  group.append(
+    svg("line", { class: "rail", x1: px(-g.halfRail), x2: px(g.halfRail), y1: railY + 2, y2: railY + 2 }),
+    svg("text", { class: "tick-label", x: CENTER, y: railY + 42 }, "cart position, cm"),
   );
-  return g;
+  return group;
 }
 
-function drawBar() {
-  const g = svg("g");
-  const bar = svg("rect", { class: "bar", x: CENTER, y: BAR.y, width: 0, height: BAR.height });
-  const label = svg(
-    "text",
-    { class: "caption", x: CENTER - BAR.half - 12, y: BAR.y + 12, "text-anchor": "end" },
-    "motor",
-  );
-  const value = svg("text", { class: "caption num", x: CENTER + BAR.half + 12, y: BAR.y + 12 }, "");
-  g.append(
-    svg("rect", { class: "bar-bg", x: CENTER - BAR.half, y: BAR.y, width: 2 * BAR.half, height: BAR.height }),
+function drawBar(g) {
+  const y = g.barY;
+  const group = svg("g");
+  const bar = svg("rect", { class: "bar", x: CENTER, y, width: 0, height: BAR.height });
+  const label = svg("text", { class: "caption", x: CENTER - BAR.half - 12, y: y + 12, "text-anchor": "end" }, "motor");
+  const value = svg("text", { class: "caption num", x: CENTER + BAR.half + 12, y: y + 12 }, "");
+  group.append(
+    svg("rect", { class: "bar-bg", x: CENTER - BAR.half, y, width: 2 * BAR.half, height: BAR.height }),
     bar,
-    svg("line", { class: "zero", x1: CENTER, x2: CENTER, y1: BAR.y - 3, y2: BAR.y + BAR.height + 3 }),
-    svg("text", { class: "tick-label", x: CENTER - BAR.half, y: BAR.y + 30 }, `−${RIG.voltsMax} V`),
-    svg("text", { class: "tick-label", x: CENTER + BAR.half, y: BAR.y + 30 }, `+${RIG.voltsMax} V`),
+    svg("line", { class: "zero", x1: CENTER, x2: CENTER, y1: y - 3, y2: y + BAR.height + 3 }),
+    svg("text", { class: "tick-label", x: CENTER - BAR.half, y: y + 30 }, `−${g.volts_max} V`),
+    svg("text", { class: "tick-label", x: CENTER + BAR.half, y: y + 30 }, `+${g.volts_max} V`),
     label,
     value,
   );
-  return { g, bar, value };
+  return { g: group, bar, value };
 }
 
-function drawMimic() {
+function drawMimic(geo) {
+  const g = layout(geo);
   const cart = svg("g", { class: "cart-group" });
   const rod = svg("g", { class: "rod-group" });
   rod.append(
-    svg("line", { class: "rod", x1: 0, y1: 0, x2: 0, y2: -ROD_PX }),
-    svg("circle", { class: "bob", cx: 0, cy: -ROD_PX, r: 7 }),
+    svg("line", { class: "rod", x1: 0, y1: 0, x2: 0, y2: -g.rodPx }),
+    svg("circle", { class: "bob", cx: 0, cy: -g.rodPx, r: 7 }),
   );
   cart.append(
-    svg("rect", { class: "cart", x: -38, y: RAIL_Y - 36, width: 76, height: 28, rx: 3 }),
-    svg("circle", { class: "wheel", cx: -22, cy: RAIL_Y - 5, r: 6 }),
-    svg("circle", { class: "wheel", cx: 22, cy: RAIL_Y - 5, r: 6 }),
+    svg("rect", {
+      class: "cart",
+      x: -CART.width / 2,
+      y: g.pivotY,
+      width: CART.width,
+      height: CART.height,
+      rx: 3,
+    }),
+    svg("circle", { class: "wheel", cx: -22, cy: g.railY - 5, r: 6 }),
+    svg("circle", { class: "wheel", cx: 22, cy: g.railY - 5, r: 6 }),
     rod,
-    svg("circle", { class: "pivot", cx: 0, cy: RAIL_Y - 36, r: 5 }),
+    svg("circle", { class: "pivot", cx: 0, cy: g.pivotY, r: 5 }),
   );
-  rod.setAttribute("transform", `translate(0 ${RAIL_Y - 36})`);
-  const setpoint = svg("path", { class: "setpoint", d: `M0 ${RAIL_Y + 6} l-6 10 h12 z` });
+  rod.setAttribute("transform", `translate(0 ${g.pivotY})`);
+  const setpoint = svg("path", { class: "setpoint", d: `M0 ${g.railY + 6} l-6 10 h12 z` });
   const noData = svg("text", { class: "caption", x: CENTER, y: 14, "text-anchor": "middle" }, "");
-  const bar = drawBar();
-  const root = svg("svg", { viewBox: `0 0 ${W} 380`, role: "img", "aria-label": "cart-pendulum mimic" });
+  const bar = drawBar(g);
+  const root = svg("svg", {
+    viewBox: `0 0 ${W} ${g.height}`,
+    role: "img",
+    "aria-label": `cart-pendulum mimic (${g.rig})`,
+    "data-rig": g.rig,
+  });
   const moving = svg("g", {}, cart);
-  root.append(drawRail(), setpoint, moving, bar.g, noData);
-  return { root, moving, cart, rod, setpoint, bar, noData };
+  root.append(drawRail(g), setpoint, moving, bar.g, noData);
+  return { g, root, moving, cart, rod, setpoint, bar, noData };
 }
 
 const LAMPS = [
@@ -109,7 +149,9 @@ const READOUTS = [
 ];
 
 export function mountOverview(root) {
-  const mimic = drawMimic();
+  let mimic = null; // drawn once the rig's geometry has arrived
+  const picture = h("div", { class: "dim" }, "loading the rig's geometry…");
+  const title = h("h2", {}, "Cart-pendulum rig");
   const lamps = new Map(
     LAMPS.map(([key, text, kind]) => [key, h("div", { class: "lamp", dataset: { kind, lamp: key } }, text)]),
   );
@@ -126,13 +168,7 @@ export function mountOverview(root) {
   let names = {};
 
   root.append(
-    h(
-      "div",
-      { class: "panel mimic" },
-      h("h2", {}, "Cart-pendulum rig"),
-      mimic.root,
-      h("div", { class: "lamps" }, [...lamps.values()]),
-    ),
+    h("div", { class: "panel mimic" }, title, picture, h("div", { class: "lamps" }, [...lamps.values()])),
     h(
       "div",
       { class: "screen" },
@@ -167,28 +203,33 @@ export function mountOverview(root) {
   };
   const ok = (key) => names[key] !== null && live.good(names[key]);
 
-  let frame = 0;
-  const draw = () => {
-    frame = 0;
+  const drawRig = (m) => {
     const x = num("x");
     const theta = num("theta");
     const volts = num("volts");
     const sp = num("setpoint");
     const fresh = ok("x") && ok("theta");
-    mimic.moving.setAttribute("transform", `translate(${px(clamp(x ?? 0, -RANGE_CM, RANGE_CM))} 0)`);
-    mimic.rod.setAttribute("transform", `translate(0 ${RAIL_Y - 36}) rotate(${theta ?? 0})`);
-    mimic.setpoint.setAttribute("transform", `translate(${px(clamp(sp ?? 0, -RANGE_CM, RANGE_CM))} 0)`);
-    mimic.setpoint.style.display = sp === null ? "none" : "";
-    mimic.moving.classList.toggle("bad", !fresh);
-    mimic.noData.textContent = fresh ? "" : "NO LIVE DATA: position and angle are not being read";
-    const fell = names.fell ? live.value(names.fell) === true : Math.abs(theta ?? 0) > RIG.fellDeg;
-    mimic.cart.classList.toggle("fallen", Boolean(fell));
-    const width = (clamp(volts ?? 0, -RIG.voltsMax, RIG.voltsMax) / RIG.voltsMax) * BAR.half;
-    mimic.bar.bar.setAttribute("x", CENTER + Math.min(0, width));
-    mimic.bar.bar.setAttribute("width", Math.abs(width));
-    mimic.bar.bar.classList.toggle("sat", Math.abs(volts ?? 0) >= RIG.voltsMax - 1e-3);
-    mimic.bar.value.textContent = volts === null ? "— V" : `${volts >= 0 ? "+" : ""}${volts.toFixed(2)} V`;
-    mimic.bar.g.classList.toggle("bad", !ok("volts"));
+    const { g } = m;
+    m.moving.setAttribute("transform", `translate(${g.px(x ?? 0)} 0)`);
+    m.rod.setAttribute("transform", `translate(0 ${g.pivotY}) rotate(${(theta ?? 0) * g.theta_sign})`);
+    m.setpoint.setAttribute("transform", `translate(${g.px(sp ?? 0)} 0)`);
+    m.setpoint.style.display = sp === null ? "none" : "";
+    m.moving.classList.toggle("bad", !fresh);
+    m.noData.textContent = fresh ? "" : "NO LIVE DATA: position and angle are not being read";
+    const fell = names.fell ? live.value(names.fell) === true : Math.abs(theta ?? 0) > g.fell_deg;
+    m.cart.classList.toggle("fallen", Boolean(fell));
+    const width = (clamp(volts ?? 0, -g.volts_max, g.volts_max) / g.volts_max) * BAR.half;
+    m.bar.bar.setAttribute("x", CENTER + Math.min(0, width));
+    m.bar.bar.setAttribute("width", Math.abs(width));
+    m.bar.bar.classList.toggle("sat", Math.abs(volts ?? 0) >= g.volts_max - 1e-3);
+    m.bar.value.textContent = volts === null ? "— V" : `${volts >= 0 ? "+" : ""}${volts.toFixed(2)} V`;
+    m.bar.g.classList.toggle("bad", !ok("volts"));
+  };
+
+  let frame = 0;
+  const draw = () => {
+    frame = 0;
+    if (mimic) drawRig(mimic);
 
     for (const [key, lamp] of lamps) {
       const known = names[key] !== null;
@@ -227,6 +268,15 @@ export function mountOverview(root) {
   live.on("plc", showPlc);
   live.on("link", () => showPlc(live.plc()));
   live.on("alarms", () => renderActive(alarms, { compact: true }));
+  get("/api/mimic").then(
+    (geo) => {
+      mimic = drawMimic(geo);
+      title.textContent = `Cart-pendulum rig: ${geo.rig}`;
+      picture.replaceWith(mimic.root);
+      schedule();
+    },
+    (err) => (picture.textContent = `The rig cannot be drawn: ${err.message}`),
+  );
   resolve();
   renderActive(alarms, { compact: true });
   draw();
