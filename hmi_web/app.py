@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import hmac
 import logging
 from collections.abc import AsyncIterator, Awaitable, Callable
@@ -23,7 +24,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from hmi_web.engineering import UpstreamError
+from hmi_web.engineering import UpstreamError, ladder_route
 from hmi_web.poller import DeviceError, DevicePoller, now_ms
 from hmi_web.service import Hmi, Subscriber
 from hmi_web.tagdb import TagDef
@@ -192,6 +193,10 @@ def create_app(hmi: Hmi) -> FastAPI:
             hmi.spawn(_release_after(poller, tag.defn, tag.display.pulse_ms / 1000))
         return {"name": tag.name, "old": old, "new": new}
 
+    @app.get("/api/mimic")
+    async def mimic(_: Viewer) -> dict[str, Any]:
+        return dataclasses.asdict(hmi.settings.config.mimic)
+
     # ---- history -------------------------------------------------------------------------------------
 
     @app.get("/api/history")
@@ -306,6 +311,10 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.get("/api/plc/programs")
     async def plc_programs(_: Viewer) -> JSONResponse:
         return await proxy("GET", "/api/programs")
+
+    @app.get("/api/plc/programs/{path:path}/ladder")  # before the route below, which would take it
+    async def plc_ladder(path: str, _: Viewer, instance: str | None = None) -> JSONResponse:
+        return await proxy("GET", ladder_route(path, instance))
 
     @app.get("/api/plc/programs/{path:path}")
     async def plc_program(path: str, _: Viewer) -> JSONResponse:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from typing import Any
+from urllib.parse import quote
 
 import httpx
 
@@ -31,6 +32,12 @@ RIG_TAGS = (
     TagDef("RIG.THETA", "REAL", "ro", "input_register", 104, 2),
     TagDef("RIG.VOLTS", "REAL", "ro", "input_register", 108, 2),
 )
+
+
+def ladder_route(path: str, instance: str | None = None) -> str:
+    """The runtime's live ladder view of a program file (its '/' kept, other characters quoted)."""
+    query = f"?instance={quote(instance, safe='')}" if instance else ""
+    return f"/api/programs/{quote(path)}/ladder{query}"
 
 
 class UpstreamError(Exception):

@@ -300,6 +300,12 @@ class Runtime:
     def view(self) -> RuntimeView:
         return self._view
 
+    @property
+    def loaded(self) -> programs.Loaded:
+        """The running program: its compiled application and instance, replaced whole by a deploy
+        (for views that read the program objects themselves, such as the live ladder view)."""
+        return self._loaded
+
     # ---- programs and online change ------------------------------------------------------------------
 
     def sources(self) -> dict[str, str]:

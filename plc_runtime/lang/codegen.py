@@ -108,6 +108,14 @@ def generate(project: Project) -> str:
     return _Generator(project).module()
 
 
+def expression(project: Project, pou: PouInfo, expr: ast.Expr) -> str:
+    """The Python source of one checked expression of `pou`, reading its variables on `self`:
+    for a view that evaluates operands between scans (ladder_flow) with the scan's own semantics."""
+    gen = _Generator(project)
+    gen.pou = pou
+    return gen.value(expr)
+
+
 class _Generator:
     def __init__(self, project: Project) -> None:
         self.project = project

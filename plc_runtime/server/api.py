@@ -35,8 +35,11 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from plc_runtime import __version__
 from plc_runtime.engine.runtime import STATUS, Runtime, RuntimeStateError, State
 from plc_runtime.engine.stats import TaskStats
+from plc_runtime.ladder_flow import Flow, LadderProgram, LadderViews, NotLadder, program_objects
+from plc_runtime.ladder_render import render
+from plc_runtime.lang import ladder
 from plc_runtime.lang.diagnostics import Diagnostic, format_diagnostic
-from plc_runtime.loader import UnknownVariable, VarEntry
+from plc_runtime.loader import UnknownVariable, VarEntry, default_library
 from plc_runtime.server import api_models as m
 from plc_runtime.server.tagmap import TagMapError, TagSettings, WordOrder, tag_map, to_json
 
@@ -94,6 +97,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
     """The API application for `runtime`; with a `token`, state-changing routes and /api/events need it."""
     programs = Programs(runtime)
     deploying = threading.Lock()
+    ladders = LadderViews(default_library())
     app = FastAPI(
         title="plclab engineering API",
         version=__version__,
@@ -144,6 +148,45 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
     def list_programs() -> list[m.ProgramOut]:
         """Every program file with its running text and the errors of a refused latest deploy."""
         return [get_program(name) for name in programs.keys]
+
+    @app.get(
+        "/api/programs/{path:path}/ladder",
+        response_model=m.LadderOut,
+        responses={**NOT_FOUND, **REFUSED, **BAD_VALUE},
+        tags=["programs"],
+    )
+    def get_ladder(path: str, instance: str | None = None) -> m.LadderOut:
+        """A ladder (.ld) program's rungs as SVG with the live power flow from the current values.
+
+        Evaluated now from the variables (the scan is not involved); `instance` picks one of several
+        instances of the PROGRAM (default: the first)."""
+        try:
+            key = programs.key(path)
+        except LookupError as exc:
+            raise HTTPException(404, str(exc)) from None
+        loaded = runtime.loaded
+        try:
+            view = ladders.get(loaded.app.compiled, key)
+        except NotLadder as exc:
+            raise HTTPException(409, str(exc).replace(key, path)) from None
+        objects = program_objects(loaded.instance, view.pou) if view.kind == "PROGRAM" else {}
+        chosen = next((n for n in objects if instance is None or n == instance.strip().upper()), None)
+        if instance is not None and chosen is None:
+            known = ", ".join(objects) or "none"
+            raise HTTPException(404, f"no running instance '{instance}' of {view.pou} (instances: {known})")
+        state = view.evaluate(objects[chosen]) if chosen else None
+        return m.LadderOut(
+            path=path,
+            pou=view.pou,
+            kind=view.kind,
+            instance=chosen,
+            instances=list(objects),
+            live=state is not None,
+            detail="" if state is not None else _not_live(view),
+            generation=runtime.generation,
+            svg=render(view.unit, state),
+            elements=[_ladder_element(k, rung, el, state) for k, rung, el in view.elements()],
+        )
 
     @app.get(
         "/api/programs/{path:path}",
@@ -427,6 +470,36 @@ def _user_errors() -> Iterator[None]:
         raise HTTPException(404, str(exc)) from None
     except ValueError as exc:
         raise HTTPException(422, str(exc)) from None
+
+
+# ---- the live ladder view ----------------------------------------------------------------------------
+
+
+def _not_live(view: LadderProgram) -> str:
+    if view.kind == "PROGRAM":
+        return f"PROGRAM {view.pou} has no running instance, so its rungs are drawn without power"
+    return (
+        f"{view.pou} is a {view.kind}: its power flow depends on the call, so its rungs are drawn "
+        "without power; open the program that calls it"
+    )
+
+
+def _ladder_element(
+    key: str, rung: int, el: ladder.Element, state: dict[str, Flow] | None
+) -> m.LadderElementOut:
+    flow = state.get(key) if state is not None else None
+    branch = isinstance(el, ladder.Branch)
+    return m.LadderElementOut(
+        key=key,
+        rung=rung,
+        instruction="BRANCH" if branch else el.name,
+        operands="" if branch else el.text,
+        power_in=flow.into if flow else None,
+        power_out=flow.out if flow else None,
+        holds=flow.holds if flow else None,
+        value=_json_value(flow.value) if flow else None,
+        readout=flow.readout if flow else "",
+    )
 
 
 # ---- values ------------------------------------------------------------------------------------------

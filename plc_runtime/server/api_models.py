@@ -164,3 +164,40 @@ class TagMapOut(BaseModel):
 
     word_order: str = Field(examples=["high_first"])
     tags: list[TagOut]
+
+
+class LadderElementOut(BaseModel):
+    """One instruction or branch of the live ladder view (null: the view could not evaluate it)."""
+
+    key: str = Field(
+        description="position: rung.element, then path.element inside each branch", examples=["10.0.1.0"]
+    )
+    rung: int = Field(examples=[10])
+    instruction: str = Field(description="XIC, OTE, TON, ..., or BRANCH", examples=["XIC"])
+    operands: str = Field(examples=["Stop"])
+    power_in: bool | None = Field(description="power reaching the element")
+    power_out: bool | None = Field(description="power the element passes on")
+    holds: bool | None = Field(description="a contact closed, a compare true; null for the others")
+    value: Value = Field(
+        description="a contact's bit, a coil's variable (its actual value), a MOV/CPT destination, "
+        "a box's first output",
+        examples=[True],
+    )
+    readout: str = Field(examples=["Stop = TRUE"])
+
+
+class LadderOut(BaseModel):
+    """A ladder program's rungs as SVG with the live power flow, and the state of every element."""
+
+    path: str = Field(examples=["silva2013.ld"])
+    pou: str = Field(examples=["SILVA2013"])
+    kind: str = Field(description="PROGRAM, FUNCTION_BLOCK or FUNCTION", examples=["PROGRAM"])
+    instance: str | None = Field(
+        description="the program instance shown; null when not live", examples=["PENDULUM"]
+    )
+    instances: list[str] = Field(description="the running instances of this PROGRAM", examples=[["PENDULUM"]])
+    live: bool = Field(description="the power flow is drawn (false: the rungs only, `detail` says why)")
+    detail: str = Field(examples=[""])
+    generation: int = Field(description="the running program's generation (successful deploys)")
+    svg: str = Field(description="the diagram; energised wires and elements have the class `energised`")
+    elements: list[LadderElementOut]

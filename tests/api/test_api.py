@@ -327,6 +327,7 @@ def test_openapi_documents_every_route_with_json_errors(client):
     spec = client.get("/openapi.json").json()
     assert set(spec["paths"]) == {
         "/api/status", "/api/stats", "/api/programs", "/api/programs/{path}", "/api/validate",
+        "/api/programs/{path}/ladder",
         "/api/deploy", "/api/plc/run", "/api/plc/stop", "/api/plc/restart", "/api/variables",
         "/api/variables/{path}", "/api/forced", "/api/forced/{path}", "/api/tags",
     }  # fmt: skip

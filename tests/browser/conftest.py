@@ -12,6 +12,7 @@ import socket
 import subprocess
 import sys
 import time
+import tomllib
 import urllib.request
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -68,16 +69,19 @@ def plclab(*args: str) -> list[str]:
 
 
 # Module scope: the stack and the sync Playwright loop (which makes asyncio.run fail in the same
-# thread) end with the browser tests instead of running on under every later test.
+# thread) end with the browser tests instead of running on under every later test. A test module
+# may name another bench project of ladder_programs/ in BENCH_PROJECT (the ladder controller).
 @pytest.fixture(scope="module")
-def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
+def bench(tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureRequest) -> Iterator[Bench]:
     work = tmp_path_factory.mktemp("bench")
     ports = {name: free_port() for name in ("plant", "tags", "api", "hmi")}
-    shutil.copy(PROJECT.with_name("silva2013.st"), work / "silva2013.st")
-    text = PROJECT.read_text(encoding="utf-8")
+    source = getattr(request.module, "BENCH_PROJECT", PROJECT)
+    text = source.read_text(encoding="utf-8")
+    for name in tomllib.loads(text)["programs"]:
+        shutil.copy(source.with_name(name), work / name)
     text = re.sub(r"(\[tags\][^\[]*?port = )\d+", rf"\g<1>{ports['tags']}", text)
     text = re.sub(r"(\[api\][^\[]*?port = )\d+", rf"\g<1>{ports['api']}", text)
-    project = work / "silva2013.toml"
+    project = work / source.name
     project.write_text(text, encoding="utf-8")
     data = work / "hmi-data"
     env = {**os.environ, "PLCLAB_HMI_ADMIN_PASSWORD": PASSWORD, "PLCLAB_HMI_PASSWORD": PASSWORD}

@@ -1,9 +1,11 @@
 // Engineering: PLC state and commands, per-task cycle statistics, the program source with its
-// errors (file:line:col), validate and deploy through the runtime's online change, and forcing.
+// errors (file:line:col), validate and deploy through the runtime's online change, forcing, and the
+// live power flow of the ladder programs.
 
 import { del, enc, get, post, put } from "./api.js";
 import { action, h, toast } from "./dom.js";
 import { createEditor } from "./editor.js";
+import { createLadderView } from "./ladder.js";
 import * as live from "./live.js";
 import { can } from "./session.js";
 
@@ -90,6 +92,8 @@ export function mountEngineering(root) {
     return b;
   });
 
+  const ladder = createLadderView({ visible: () => !root.hidden && !document.hidden });
+
   // ---- program editor ----
   const files = new Map(); // path -> { running, edited, diagnostics }
   let current = null;
@@ -167,6 +171,8 @@ export function mountEngineering(root) {
     current = null;
     openFile(paths.includes(keep) ? keep : paths[0]);
     renderDiagnostics();
+    ladder.setFiles(paths);
+    ladder.start();
   };
 
   // a refused validate/deploy answers 422 {detail, diagnostics}: shown in the list, not as a failure
@@ -296,6 +302,7 @@ export function mountEngineering(root) {
         forcedBody,
       ),
     ),
+    ladder.root,
     h(
       "div",
       { class: "panel wide" },
@@ -343,6 +350,7 @@ export function mountEngineering(root) {
     show: async () => {
       editor.readOnly = !can("engineer");
       poll();
+      ladder.start();
       if (!loaded) {
         loaded = true;
         await Promise.all([loadPrograms(), refreshForced()]).catch((err) => toast(err.message, { error: true }));
