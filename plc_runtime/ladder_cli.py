@@ -38,8 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     out = commands.add_parser(
         "export",
         help="write .st/.ld/.xml files as one PLCopen XML project (TC6 v2.01)",
-        description="Compile the files and write them as a PLCopen XML project with ST bodies "
-        "(OpenPLC Editor and Beremiz open it); docs/plcopen.md.",
+        description="Compile the files and write them as a PLCopen XML project: ladder as LD "
+        "diagrams, ST as ST bodies (OpenPLC Editor and Beremiz open it); docs/plcopen.md.",
     )
     out.add_argument("files", nargs="+", type=Path, metavar="FILE")
     out.add_argument(

@@ -183,7 +183,7 @@ def test_cli_reports_compile_errors(tmp_path, capsys):
     assert f"{bad}:3:5: error: OTE needs a BOOL" in capsys.readouterr().err
 
 
-def test_drawable_ladder_is_exported_as_an_ld_graph_and_the_rest_as_st():
+def test_ladder_is_exported_as_an_ld_graph_and_st_as_st():
     motor = plcopen.read_xml(exported(PROGRAMS / "motor_start_stop.ld"), "m.xml", Diagnostics())
     [body] = motor.path("types", "pous", "pou", "body")
     [ld] = body.children
@@ -199,4 +199,8 @@ def test_drawable_ladder_is_exported_as_an_ld_graph_and_the_rest_as_st():
     seal = next(n for n in ld.children if n.tag == "contact" and n.content().strip() == "Stop")
     assert seal.attrs["negated"] == "true" and len(seal.path("connectionPointIn", "connection")) == 2
     counter = plcopen.read_xml(exported(PROGRAMS / "parts_counter.ld"), "c.xml", Diagnostics())
-    assert [b.children[0].tag for b in counter.path("types", "pous", "pou", "body")] == ["ST"]
+    [ld] = counter.path("types", "pous", "pou", "body")[0].children
+    blocks = [(b.attrs["typeName"], b.attrs.get("instanceName")) for b in ld.all("block")]
+    assert ld.tag == "LD" and blocks == [("CTU", "Parts"), ("MOVE", None)]
+    st = plcopen.read_xml(exported(PROGRAMS / "silva2013.st"), "s.xml", Diagnostics())
+    assert [b.children[0].tag for b in st.path("types", "pous", "pou", "body")] == ["ST"]

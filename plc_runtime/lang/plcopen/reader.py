@@ -2,37 +2,23 @@
 
 The file becomes the same AST as ST: data types, POUs (interface and body), global variables,
 configurations, resources and tasks. ST bodies go through the ST parser; LD and FBD bodies are
-graphs of contacts, coils, blocks and variables joined by connections, lowered here to ST
-statements: each coil, output variable and function-block call is a statement, in execution order
-(`executionOrderId`, else top to bottom, left to right), and a block is called before anything
-that reads its outputs. Positions in errors are the XML element's line and column.
+graphs of contacts, coils, blocks and variables joined by connections, lowered to ST statements
+by `graph.py`. Positions in errors are the XML element's line and column.
 """
 
 from __future__ import annotations
 
 import contextlib
-import copy
 from collections.abc import Iterator
 
 from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import ParseError, Parser
+from plc_runtime.lang.plcopen.graph import Graph
 from plc_runtime.lang.plcopen.tree import POU_KINDS, SECTIONS, Incomplete, Node, read_xml
 
 _STRINGS = {"string": "STRING", "wstring": "WSTRING"}
-_SIDE_EFFECTS = ("coil", "outVariable", "block")
-# FBD operator blocks, which ST writes as operators (extensible: IN1 op IN2 op ...)
-_OPERATORS = {
-    "ADD": "+",
-    "SUB": "-",
-    "MUL": "*",
-    "DIV": "/",
-    "MOD": "MOD",
-    "AND": "AND",
-    "OR": "OR",
-    "XOR": "XOR",
-}
 
 
 def parse(source: str, path: str, diags: Diagnostics) -> ast.Unit:
@@ -193,7 +179,7 @@ class _Reader:
         if lang.tag == "ST":
             pou.body = self.statements(lang.content(), lang.span)
         elif lang.tag in ("LD", "FBD"):
-            pou.body = _Graph(self, pou, lang).statements()
+            pou.body = Graph(self.expr, self.diags, pou, lang).statements()
         else:
             self.diags.error(lang.span, f"{lang.tag} bodies are not supported (ST, LD and FBD are)")
         return pou
@@ -226,199 +212,3 @@ class _Reader:
         return ast.ProgramInstance(
             node.need("name").upper(), task, node.need("typeName").upper(), [], False, node.span
         )
-
-
-def _connections(node: Node) -> list[Node]:
-    found = [c for c in node.children if c.tag == "connection"]
-    return found + [c for child in node.children for c in _connections(child)]
-
-
-def _name(span: Span, spelling: str) -> ast.Name:
-    return ast.Name(span, spelling.upper(), spelling)
-
-
-def _true(span: Span) -> ast.Expr:
-    return ast.Literal(span, True, "BOOL")
-
-
-class _Graph:
-    """An LD or FBD body: elements by localId, lowered to statements."""
-
-    def __init__(self, reader: _Reader, pou: ast.Pou, body: Node) -> None:
-        self.reader = reader
-        self.pou = pou
-        self.nodes = {n.need("localId"): n for n in body.children if "localId" in n.attrs}
-        self.connectors = {n.attrs.get("name"): n for n in body.children if n.tag == "connector"}
-        self.out: list[ast.Stmt] = []
-        self.done: set[str] = set()
-        self.edges: list[ast.VarDecl] = []
-        self.contacts: dict[str, ast.Expr] = {}
-        self.wired = {  # elements whose output something reads (the right rail reads nothing)
-            c.attrs.get("refLocalId")
-            for n in body.children
-            if n.tag != "rightPowerRail"
-            for c in _connections(n)
-        }
-        self.links: dict[str, str] = {}
-        self.temps: list[ast.VarDecl] = []
-
-    def statements(self) -> list[ast.Stmt]:
-        def order(n: Node) -> tuple[float, float, float]:
-            pos = n.child("position")
-            y, x = (pos.number("y"), pos.number("x")) if pos is not None else (0, 0)
-            return (n.number("executionOrderId", 0), y, x)
-
-        effects = [n for n in self.nodes.values() if n.tag in _SIDE_EFFECTS]
-        for node in sorted(effects, key=order):
-            if node.tag != "block" or "instanceName" in node.attrs:
-                self.emit(node)
-        if self.edges:
-            self.pou.sections.append(ast.VarSection("VAR", False, False, self.edges, self.pou.span))
-        if self.temps:
-            self.pou.sections.append(ast.VarSection("VAR_TEMP", False, False, self.temps, self.pou.span))
-        return self.out
-
-    # ---- values flowing into a connection point -----------------------------------------------
-
-    def into(self, holder: Node | None, span: Span) -> ast.Expr:
-        """The value at a <connectionPointIn>: the OR of everything wired to it."""
-        links = holder.all("connection") if holder is not None else []
-        if not links:
-            self.reader.diags.error(span, "input not connected")
-            return ast.Literal(span, False, "BOOL")
-        value = self.source(links[0])
-        for link in links[1:]:
-            value = ast.Binary(link.span, "OR", value, self.source(link))
-        return value
-
-    def source(self, link: Node) -> ast.Expr:
-        ref = self.nodes.get(link.attrs.get("refLocalId", ""))
-        if ref is None:
-            self.reader.diags.error(
-                link.span, f"connection to unknown element {link.attrs.get('refLocalId')}"
-            )
-            return ast.Literal(link.span, False, "BOOL")
-        return self.output(ref, link.attrs.get("formalParameter", ""))
-
-    def output(self, node: Node, formal: str) -> ast.Expr:
-        span, tag = node.span, node.tag
-        if tag == "leftPowerRail":
-            return _true(span)
-        if tag in ("inVariable", "inOutVariable"):
-            value = self.reader.expr(node.need_child("expression").content(), span)
-            return ast.Unary(span, "NOT", value) if node.attrs.get("negated") == "true" else value
-        if tag == "contact":
-            power = self.into(node.child("connectionPointIn"), span)
-            contact = self.contact(node)
-            is_rail = isinstance(power, ast.Literal) and power.value is True
-            return contact if is_rail else ast.Binary(span, "AND", power, contact)
-        if tag == "coil":
-            self.emit(node)
-            return _name(span, self.links[node.need("localId")])
-        if tag == "continuation":
-            connector = self.connectors.get(node.attrs.get("name"))
-            if connector is not None:
-                return self.into(connector.child("connectionPointIn"), span)
-        if tag == "block":
-            return self.block_output(node, formal.upper())
-        self.reader.diags.error(span, f"<{tag}> cannot drive a connection here")
-        return ast.Literal(span, False, "BOOL")
-
-    def contact(self, node: Node) -> ast.Expr:
-        """The contact's variable, read through one edge detector per contact when it has an edge."""
-        key = node.need("localId")
-        if key not in self.contacts:
-            self.contacts[key] = self.contact_value(node)
-        return copy.deepcopy(self.contacts[key])
-
-    def contact_value(self, node: Node) -> ast.Expr:
-        span = node.span
-        var = self.reader.expr(node.need_child("variable").content(), span)
-        edge = node.attrs.get("edge", "none")
-        if edge in ("rising", "falling"):
-            name = f"_EDGE{len(self.edges) + 1}"
-            kind = "R_TRIG" if edge == "rising" else "F_TRIG"
-            self.edges.append(ast.VarDecl(name, ast.NamedType(kind, span), None, None, span))
-            call = ast.Call(span, ast.Name(span, name), [ast.Arg("CLK", var, False, span)])
-            self.out.append(ast.CallStmt(span, call))
-            var = ast.Member(span, ast.Name(span, name), "Q")
-        return ast.Unary(span, "NOT", var) if node.attrs.get("negated") == "true" else var
-
-    # ---- blocks -------------------------------------------------------------------------------
-
-    def inputs(self, node: Node) -> tuple[ast.Expr | None, list[ast.Arg]]:
-        """The EN value (None when not wired) and the other inputs as formal arguments."""
-        enable, args = None, []
-        for var in node.path("inputVariables", "variable"):
-            formal = var.need("formalParameter").upper()
-            point = var.child("connectionPointIn")
-            if point is None or not point.all("connection"):
-                continue
-            value = self.into(point, var.span)
-            if var.attrs.get("negated") == "true":
-                value = ast.Unary(var.span, "NOT", value)
-            if formal == "EN":
-                enable = value
-            else:
-                args.append(ast.Arg(formal, value, False, var.span))
-        return enable, args
-
-    def block_output(self, node: Node, formal: str) -> ast.Expr:
-        span = node.span
-        if "instanceName" in node.attrs:
-            self.emit(node)
-            if formal == "ENO":
-                enable, _ = self.inputs(node)
-                return enable or _true(span)
-            return ast.Member(span, _name(span, node.need("instanceName")), formal)
-        enable, args = self.inputs(node)
-        if formal == "ENO":
-            return enable or _true(span)
-        if enable is not None and not (isinstance(enable, ast.Literal) and enable.value is True):
-            self.reader.diags.error(
-                span, f"{node.attrs['typeName']}: a function with EN wired is not supported"
-            )
-        kind = node.need("typeName").upper()
-        if kind in _OPERATORS and args:
-            value = args[0].value
-            for a in args[1:]:
-                value = ast.Binary(a.span, _OPERATORS[kind], value, a.value)
-            return value
-        if kind == "NOT" and len(args) == 1:
-            return ast.Unary(span, "NOT", args[0].value)
-        return ast.Call(span, ast.Name(span, kind), args)
-
-    def emit(self, node: Node) -> None:
-        """The statement of a coil, output variable or block call, once."""
-        key = node.need("localId")
-        if key in self.done:
-            return
-        self.done.add(key)
-        span = node.span
-        if node.tag == "block":
-            enable, args = self.inputs(node)
-            call = ast.CallStmt(span, ast.Call(span, _name(span, node.need("instanceName")), args))
-            if enable is None or (isinstance(enable, ast.Literal) and enable.value is True):
-                self.out.append(call)
-            else:
-                self.out.append(ast.If(span, [(enable, [call])], []))
-            return
-        power = self.into(node.child("connectionPointIn"), span)
-        if node.tag == "outVariable":
-            target = self.reader.expr(node.need_child("expression").content(), span)
-            self.out.append(ast.Assign(span, target, power))
-            return
-        target = self.reader.expr(node.need_child("variable").content(), span)
-        if key in self.wired:  # the power out is the power in, as it was before the coil wrote
-            link = f"_LINK{key}"
-            self.links[key] = link
-            self.temps.append(ast.VarDecl(link, ast.NamedType("BOOL", span), None, None, span))
-            self.out.append(ast.Assign(span, _name(span, link), power))
-            power = _name(span, link)
-        storage = node.attrs.get("storage", "none")
-        if storage in ("set", "reset"):
-            store = ast.Assign(span, target, ast.Literal(span, storage == "set", "BOOL"))
-            self.out.append(ast.If(span, [(power, [store])], []))
-        else:
-            value = ast.Unary(span, "NOT", power) if node.attrs.get("negated") == "true" else power
-            self.out.append(ast.Assign(span, target, value))

@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 
 from plc_runtime.lang import ast, ladder, st_text
-from plc_runtime.lang.plcopen.layout import NotDrawable, layout
+from plc_runtime.lang.plcopen.layout import Signatures, layout
 from plc_runtime.lang.plcopen.tree import NS, POU_KINDS, SECTIONS, XHTML, sub
 from plc_runtime.lang.types import ELEMENTARY
 
@@ -17,11 +17,11 @@ _POU_TYPES = {kind: name for name, kind in POU_KINDS.items()}
 def export(units: list[ast.Unit], library: Mapping[str, type], name: str = "plclab") -> str:
     """A PLCopen XML project of the units' types, POUs and configurations.
 
-    Ladder POUs whose rungs IEC LD can draw (contacts, coils, branches, function-block boxes) get
-    an LD body laid out on a grid; every other POU gets its statements as an ST body.
+    Ladder POUs get an LD body laid out on a grid (every instruction has a drawing); ST and
+    imported POUs get their statements as an ST body.
     """
     ladders = [lp for u in units if isinstance(u, ladder.LadderUnit) for lp in u.ladders]
-    sigs = ladder.signatures(units, library)
+    sigs = _signatures(units, library)
     ET.register_namespace("", NS)
     ET.register_namespace("xhtml", XHTML)
     project = ET.Element(f"{{{NS}}}project")
@@ -56,6 +56,20 @@ def export(units: list[ast.Unit], library: Mapping[str, type], name: str = "plcl
             _configuration(sub(configurations, "configuration", name=conf.name), conf)
     ET.indent(project)
     return "<?xml version='1.0' encoding='utf-8'?>\n" + ET.tostring(project, encoding="unicode") + "\n"
+
+
+def _signatures(units: list[ast.Unit], library: Mapping[str, type]) -> Signatures:
+    pous = [pou for unit in units for pou in unit.pous]
+
+    def params(pou: ast.Pou, *kinds: str) -> tuple[tuple[str, str], ...]:
+        return tuple((d.name, "") for s in pou.sections if s.kind in kinds for d in s.decls)
+
+    functions = {
+        pou.name: ladder.Signature(params(pou, "VAR_INPUT", "VAR_IN_OUT"), params(pou, "VAR_OUTPUT"))
+        for pou in pous
+        if pou.kind == "FUNCTION"
+    }
+    return Signatures(ladder.signatures(units, library), functions, frozenset(pou.name for pou in pous))
 
 
 def _type(holder: ET.Element, spec: ast.TypeSpec) -> None:
@@ -115,23 +129,26 @@ def _sections(parent: ET.Element, sections: list[ast.VarSection]) -> None:
             _variable(holder, decl)
 
 
-def _pou(node: ET.Element, pou: ast.Pou, rungs: list[ladder.Rung] | None, sigs: dict) -> None:
-    """The interface, then the body: LD when the rungs can be drawn as IEC LD, else ST."""
-    drawn = None
-    if rungs is not None:
-        try:
-            drawn = layout(rungs, sigs)
-        except NotDrawable:
-            drawn = None
+def _pou(node: ET.Element, pou: ast.Pou, rungs: list[ladder.Rung] | None, sigs: Signatures) -> None:
+    """The interface, then the body: LD for ladder (its pins' temporaries instead of the ST's), else ST."""
     interface = sub(node, "interface")
     if pou.return_type is not None:
         _type(sub(interface, "returnType"), pou.return_type)
-    temps = [sec for sec in pou.sections if sec.decls and sec.decls[0].name.startswith(ladder.TEMP_PREFIX)]
-    _sections(interface, [sec for sec in pou.sections if drawn is None or sec not in temps])
     body = sub(node, "body")
-    if drawn is not None:
-        body.append(drawn)
+    if rungs is not None:
+        drawn = layout(rungs, sigs)
+        sections = [
+            s for s in pou.sections if not (s.decls and s.decls[0].name.startswith(ladder.TEMP_PREFIX))
+        ]
+        if drawn.temps:
+            decls = [
+                ast.VarDecl(t, ast.NamedType("BOOL", pou.span), None, None, pou.span) for t in drawn.temps
+            ]
+            sections.append(ast.VarSection("VAR_TEMP", False, False, decls, pou.span))
+        _sections(interface, sections)
+        body.append(drawn.ld)
     else:
+        _sections(interface, pou.sections)
         text = "\n".join(st_text.statements(pou.body))
         ET.SubElement(sub(body, "ST"), f"{{{XHTML}}}p").text = text
 
