@@ -24,6 +24,7 @@ import mmap
 import os
 import pickle
 import select
+import signal
 import struct
 import subprocess
 import sys
@@ -204,6 +205,10 @@ class Helper:
 
 
 def helper_config() -> object:
+    """The helper's config, read at its start. The helper ignores SIGINT from here on: Ctrl-C at a
+    terminal reaches the whole process group, and the runtime ends its helpers itself (it closes
+    their stdin) after writing the safe outputs through them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     return pickle.loads(base64.b64decode(sys.argv[1]))
 
 
