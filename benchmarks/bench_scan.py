@@ -4,8 +4,11 @@ The seed program (ladder_programs/silva2013.toml) runs against `plclab plant` ov
 (the plant in its own process), with the tag server attached, at 1, 2, 5 and 10 ms task
 intervals; each interval idle, then while CLIENTS Modbus clients (each its own process) read
 REGISTERS holding registers from the tag server as fast as they can. Every scan's figures are
-collected (not only the engine's p99 window). Target: at 2 ms, p99 lateness under 0.5 ms and no
-overrun over 10 minutes, idle and under load:
+collected (not only the engine's p99 window). Before them, each interval measures the machine's
+floor ("bare"): a thread with the scan thread's scheduling and wait (SCHED_FIFO, sleep then spin)
+that does no work; its "overruns" are wake-ups more than one interval late, stalls that no program
+could have kept its deadline through. Target: at 2 ms, p99 lateness under 0.5 ms and no overrun
+over 10 minutes, idle and under load:
 
     .venv/bin/python benchmarks/bench_scan.py                          # 20 s per case, every interval
     .venv/bin/python benchmarks/bench_scan.py --intervals 2 --seconds 600   # the 10-minute target
@@ -14,19 +17,21 @@ overrun over 10 minutes, idle and under load:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import multiprocessing as mp
 import os
 import re
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 from pymodbus.client import ModbusTcpClient
 
-from plc_runtime.engine.runtime import Runtime
+from plc_runtime.engine.runtime import SPIN_S, Runtime
 from plc_runtime.io.setup import realtime
 from plc_runtime.project import Endpoint, Retain, TaskSettings, load_project
 from plc_runtime.server.modbus_tags import TagServer
@@ -87,8 +92,9 @@ def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, 
         tasks={name: TaskSettings(interval_ms=interval_ms) for name in ("CONTROL", "MAIN")},
     )
     runtime = realtime(project)
-    runtime.open()  # first, so that the tag server's thread inherits the runtime's scheduling
-    server = TagServer(TagSettings(WordOrder(project.tags.word_order)))
+    runtime.open()
+    settings = TagSettings(WordOrder(project.tags.word_order))
+    server = TagServer(settings, publish_s=project.tags.publish_ms / 1000)
     _, tag_port = server.start("127.0.0.1", 0)
     runtime.attach(server)
     runtime.start()
@@ -112,6 +118,43 @@ def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, 
             proc.join(10)
         runtime.close()
         server.stop()
+
+
+def bare_case(interval_ms: float, seconds: float, priority: int) -> dict:
+    """The machine's floor: the scan thread's wait (sleep to SPIN_S before the deadline, then spin)
+    at its priority, with nothing to run; lateness of every wake-up, late by an interval = overrun."""
+    interval = round(interval_ms * 1e6)
+    late: list[int] = []
+    scheduling = ["normal"]
+
+    def loop() -> None:
+        with contextlib.suppress(OSError, AttributeError):
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            scheduling[0] = f"SCHED_FIFO {priority}"
+        perf, spin = time.perf_counter_ns, round(SPIN_S * 1e9)
+        deadline = perf() + interval
+        end = deadline + round(seconds * 1e9)
+        while deadline < end:
+            remaining = deadline - perf()
+            if remaining > spin:
+                time.sleep((remaining - spin) / 1e9)
+            while perf() < deadline:
+                pass
+            late.append(perf() - deadline)
+            deadline += interval
+            while deadline <= perf():  # missed deadlines are skipped, as the engine does
+                deadline += interval
+
+    thread = threading.Thread(target=loop, name="bare-scan")
+    thread.start()
+    thread.join()
+    lates = np.array(late) / 1000
+    return {
+        "scans": len(lates),
+        "overruns": int((lates >= interval / 1000).sum()),
+        "late": np.percentile(lates, [50, 99, 100]),
+        "scheduling": scheduling[0],
+    }
 
 
 def _measure(runtime: Runtime, seconds: float, clients: int, workers: list, stop) -> dict:
@@ -175,6 +218,10 @@ def main() -> None:
     print("  ".join(f"{h:>9}" for h in header))
     try:
         for ms in (float(x) for x in args.intervals.split(",")):
+            floor = bare_case(ms, args.seconds, load_project(PROJECT).realtime_priority)
+            cells = [f"{ms:g} ms", "bare", floor["scans"], floor["overruns"],
+                     *(f"{v:.0f}" for v in floor["late"]), "-", "-", "-", "-"]  # fmt: skip
+            print("  ".join(f"{c:>9}" for c in cells), flush=True)
             for clients in loads:
                 r = run_case(plant_port, ms, args.seconds, clients, args.registers)
                 load = f"{clients}x{args.registers}" if clients else "idle"

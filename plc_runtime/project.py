@@ -75,7 +75,8 @@ class Retain:
 class Endpoint:
     host: str = "127.0.0.1"
     port: int = 0
-    word_order: str = "high_first"
+    word_order: str = "high_first"  # the tag server's only, as publish_ms
+    publish_ms: float = 10.0  # the tag server's values are refreshed at most this often (0: every scan)
 
 
 @dataclass(frozen=True)
@@ -255,12 +256,22 @@ class _Reader:
         return out
 
     def endpoint(self, data: Any, where: str, port: int, word_order: bool = False) -> Endpoint:
-        data = self.table(data, where, ("host", "port", "word_order") if word_order else ("host", "port"))
+        """[tags] (word_order=True: also word_order and publish_ms) or [api]."""
+        keys = ("host", "port", "word_order", "publish_ms") if word_order else ("host", "port")
+        data = self.table(data, where, keys)
         order = self.get(data, "word_order", where, str, "high_first")
         if order not in WORD_ORDERS:
             raise self.fail(f"{where}.word_order", f"is one of {', '.join(WORD_ORDERS)}, got {order!r}")
+        publish = self.get(data, "publish_ms", where, (int, float), 10.0)
+        if not 0 <= publish <= 1000:
+            raise self.fail(
+                f"{where}.publish_ms", f"is 0 (every scan) or a period up to 1000 ms, got {publish}"
+            )
         return Endpoint(
-            self.get(data, "host", where, str, "127.0.0.1"), self.port(data, "port", where, port), order
+            self.get(data, "host", where, str, "127.0.0.1"),
+            self.port(data, "port", where, port),
+            order,
+            publish,
         )
 
     def location(self, text: str, where: str) -> Location:

@@ -203,7 +203,8 @@ def start_tag_server(runtime: Runtime, project: Project) -> Closer:
     from plc_runtime.server.modbus_tags import TagServer
     from plc_runtime.server.tagmap import TagSettings, WordOrder
 
-    server = TagServer(TagSettings(WordOrder(project.tags.word_order)), frozen_s=FROZEN_S)
+    settings = TagSettings(WordOrder(project.tags.word_order))
+    server = TagServer(settings, frozen_s=FROZEN_S, publish_s=project.tags.publish_ms / 1000)
     host, port = server.start(project.tags.host, project.tags.port)
     runtime.attach(server)
     print(f"runtime: tag server (Modbus TCP) on {host}:{port}", flush=True)

@@ -31,13 +31,19 @@ class TagServerError(OSError):
 class TagServer:
     """The tag server: `start(host, port)` serves the image until `stop()`; port 0 picks a free port.
 
-    `frozen_s`: when nothing has been published for that long, requests wait unanswered until the
-    next publish, as a frozen PLC's would (None: always answer, e.g. for a server published by hand).
+    `publish_s`: the values are refreshed at most this often (0: at every publish call, i.e. every
+    scan of the I/O task); a new program's map is published at once. `frozen_s`: when nothing has
+    been published for that long, requests wait unanswered until the next publish, as a frozen
+    PLC's would (None: always answer, e.g. for a server published by hand).
     """
 
-    def __init__(self, settings: TagSettings | None = None, frozen_s: float | None = None) -> None:
+    def __init__(
+        self, settings: TagSettings | None = None, frozen_s: float | None = None, publish_s: float = 0.0
+    ) -> None:
         self.image = TagImage(settings)
         self.frozen_s = frozen_s
+        self.publish_s = publish_s
+        self._published = -publish_s
         self.address: tuple[str, int] | None = None
         self._helper: Helper | None = None
         self._segment: Segment | None = None
@@ -49,6 +55,10 @@ class TagServer:
         return self.image.tags
 
     def publish(self, view: RuntimeView) -> None:
+        now = time.monotonic()
+        if now - self._published < self.publish_s and view.generation == self.image.generation:
+            return
+        self._published = now
         self.image.publish(view)
         self._hand_over()
 

@@ -14,7 +14,7 @@ from pymodbus.client import AsyncModbusTcpClient, ModbusTcpClient
 from pymodbus.exceptions import ModbusIOException
 
 from plc_runtime.server.modbus_tags import TagServer, TagServerError
-from plc_runtime.server.tagmap import AUTO_START, STATUS_START, TagSettings, WordOrder
+from plc_runtime.server.tagmap import AUTO_START, STATUS_START, Table, TagSettings, WordOrder
 from tests.server.plc import Plc
 
 F32 = AsyncModbusTcpClient.DATATYPE.FLOAT32
@@ -256,3 +256,20 @@ def test_a_server_whose_runtime_stops_publishing_stops_answering_until_it_publis
         client.close()
     finally:
         server.stop()
+
+
+def test_values_are_refreshed_at_most_every_publish_period_but_a_new_map_at_once():
+    server = TagServer(publish_s=60.0)
+    plc = Plc("PROGRAM P VAR v AT %MW0 : INT := 1; END_VAR END_PROGRAM", server)
+    plc.scan()
+    assert server.image.read(Table.HOLDING_REGISTER, 1024, 1) == [1]
+    plc.instance.write("V", 2)
+    plc.scan()
+    assert server.image.read(Table.HOLDING_REGISTER, 1024, 1) == [1]  # within the period: not yet
+    plc.view.generation += 1  # a deploy
+    plc.scan()
+    assert server.image.read(Table.HOLDING_REGISTER, 1024, 1) == [2]
+    server.publish_s = 0.0
+    plc.instance.write("V", 3)
+    plc.scan()
+    assert server.image.read(Table.HOLDING_REGISTER, 1024, 1) == [3]
