@@ -48,6 +48,7 @@ class TagServer:
         self._helper: Helper | None = None
         self._segment: Segment | None = None
         self._sent: int | None = None  # generation of the map the server process has
+        self._taken = 0  # write batches drained: applied by the time of the next publish
 
     @property
     def tags(self) -> list[TagDef]:
@@ -66,7 +67,9 @@ class TagServer:
         if self._helper is None:
             return []
         writes = []
-        for line in self._helper.lines():
+        lines = self._helper.lines()
+        self._taken += len(lines)  # each line is one batch of writes (tag_process.SharedTags.write)
+        for line in lines:
             try:
                 writes.extend((name, value) for name, value in json.loads(line))
             except ValueError:
@@ -84,7 +87,7 @@ class TagServer:
         *tables, beat = self._segment.areas
         for table, area in zip(Table, tables, strict=True):
             raw = self.image.raw(table)
-            area.write(TABLE_HEAD.pack(generation, len(raw)) + raw)
+            area.write(TABLE_HEAD.pack(generation, len(raw), self._taken) + raw)
         beat.write(BEAT.pack(time.monotonic()))
 
     def start(self, host: str = "127.0.0.1", port: int = 5502) -> tuple[str, int]:
@@ -111,7 +114,7 @@ class TagServer:
                 "address of this host); choose another port in the project's [tags] table"
             )
         _, bound_host, bound_port = answer.split()
-        self._helper, self._segment, self._sent = helper, segment, None
+        self._helper, self._segment, self._sent, self._taken = helper, segment, None, 0
         self._hand_over()  # published before start: served at once
         self.address = (bound_host, int(bound_port))
         return self.address

@@ -42,7 +42,7 @@ FUNCTION_TABLES = {
     22: Table.HOLDING_REGISTER,
     23: Table.HOLDING_REGISTER,
 }
-TABLE_HEAD = struct.Struct("<QQ")  # generation, bytes
+TABLE_HEAD = struct.Struct("<QQQ")  # generation, bytes, write batches the runtime had taken in
 TABLE_BYTES = {table: 65536 * (1 if table.bits else 2) for table in Table}
 BEAT = struct.Struct("<d")  # monotonic time of the last publish
 HOLD_S = 0.02  # how often a held request looks again whether the runtime publishes
@@ -76,9 +76,21 @@ class SharedTags:
         self.loaded = dict.fromkeys(Table, -1)  # sequence of the area loaded last
         self.frozen_s = frozen_s
         self.pending: tuple[list[TagDef], int, str | None] | None = None
+        self.sent = 0  # write batches passed to the runtime
+        self.echoes: list[tuple[int, Table, int, list]] = []  # (batch, table, address, values)
 
     def offer(self, tags: list[TagDef], generation: int, error: str | None) -> None:
         self.pending = (tags, generation, error)
+
+    def write(self, table: Table, address: int, values: list) -> int | None:
+        """Check and pass on a client's write; until a published table shows the runtime has taken
+        it in, reads of that table show the written words (never the value from before the write)."""
+        code = self.image.write(table, address, values)
+        if writes := self.image.drain_writes():
+            self.sent += 1
+            self.echoes.append((self.sent, table, address, values))
+            say(json.dumps(writes))  # before the answer: the write is with the runtime once acknowledged
+        return code
 
     async def live(self) -> None:
         """Return once the runtime publishes: a frozen runtime (stopped by a debugger, SIGSTOP, a
@@ -93,17 +105,24 @@ class SharedTags:
         area = self.areas[table]
         if area.seq == self.loaded[table]:
             return
-        generation, length = TABLE_HEAD.unpack(area.read(TABLE_HEAD.size)[1])
+        generation, length, _ = TABLE_HEAD.unpack(area.read(TABLE_HEAD.size)[1])
         if self.pending is not None and generation == self.pending[1]:
             self.image.serve(*self.pending)
             self.pending = None
             self.loaded = dict.fromkeys(Table, -1)
+            self.echoes = []
         if generation != self.image.generation:
             return  # published for a map not received yet: keep serving the one before
         seq, data = area.read(TABLE_HEAD.size + length)
-        if TABLE_HEAD.unpack_from(data) == (generation, length):
-            self.image.load(table, data[TABLE_HEAD.size :])
-            self.loaded[table] = seq
+        head_generation, head_length, taken = TABLE_HEAD.unpack_from(data)
+        if (head_generation, head_length) != (generation, length):
+            return
+        self.image.load(table, data[TABLE_HEAD.size :])
+        self.loaded[table] = seq
+        self.echoes = [e for e in self.echoes if e[0] > taken or e[1] is not table]
+        for _, echo_table, address, values in self.echoes:
+            if echo_table is table:
+                self.image.echo(table, address, values)
 
 
 class _TagContext(ModbusServerContext):
@@ -136,9 +155,7 @@ class _TagContext(ModbusServerContext):
         table = FUNCTION_TABLES[func_code]
         await self.tags.live()
         self.tags.refresh(table)
-        code = self.tags.image.write(table, address, list(values))
-        if writes := self.tags.image.drain_writes():
-            say(json.dumps(writes))  # before the answer: the write is with the runtime once acknowledged
+        code = self.tags.write(table, address, list(values))
         return None if code is None else ExcCodes(code)
 
 

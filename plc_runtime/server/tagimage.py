@@ -167,6 +167,12 @@ class TagImage:
             writes, self._writes = self._writes, []
         return writes
 
+    def echo(self, table: Table, address: int, values: Sequence[int] | Sequence[bool]) -> None:
+        """Show written words until the table is published again (the serving side of two processes)."""
+        block = self._blocks.get(table)
+        if block is not None and address + len(values) <= block.size:
+            block.echo(address, values)
+
     def table_bytes(self, table: Table) -> int:
         """How many bytes `raw(table)` has for the map served now."""
         block = self._blocks.get(table)

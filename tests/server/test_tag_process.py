@@ -49,11 +49,43 @@ def test_a_new_map_is_served_from_the_first_tables_published_for_it():
         segment.close()
 
 
+def test_a_read_after_a_write_shows_the_written_value_until_the_runtime_has_taken_it_in(capfd):
+    runtime_side = TagServer()
+    segment = Segment(area_sizes())
+    runtime_side._segment = segment
+    runtime_side._helper = pipe = _Pipe()
+    served = SharedTags(TagImage(), segment.areas, None)
+    plc = view(OLD, 1)
+    try:
+        runtime_side.publish(plc)
+        _, generation, tags, error = pipe.sent[-1]
+        served.offer(tags, generation, error)
+        served.refresh(HR)
+        assert served.write(HR, 1024, [42]) is None
+        pipe.lines_out.append(capfd.readouterr().out.strip())  # the batch the server passed on
+        runtime_side.publish(plc)  # a scan that began before the write was taken in
+        served.refresh(HR)
+        assert served.image.read(HR, 1024, 1) == [42]  # the write, not the value from before it
+        assert runtime_side.drain_writes() == [("A", 42)]
+        plc.instance.write("A", 43)  # what the scan made of it
+        runtime_side.publish(plc)
+        served.refresh(HR)
+        assert served.image.read(HR, 1024, 1) == [43] and served.echoes == []
+    finally:
+        runtime_side._segment = runtime_side._helper = None
+        segment.close()
+
+
 class _Pipe:
-    """Stands for the server process's stdin: records the map messages."""
+    """Stands for the server process's pipes: records the map messages, hands over write lines."""
 
     def __init__(self) -> None:
         self.sent: list[tuple] = []
+        self.lines_out: list[str] = []
 
     def send(self, message: tuple) -> None:
         self.sent.append(message)
+
+    def lines(self) -> list[str]:
+        out, self.lines_out = self.lines_out, []
+        return out
