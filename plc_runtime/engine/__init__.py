@@ -1,10 +1,23 @@
-"""The scan engine: tasks, clock, process image, STOP/RUN/FAULT, retain, forcing, online change."""
+"""The scan engine: tasks, clock, process image, STOP/RUN/FAULT, retain, forcing, online change.
+
+The names below load the engine on first use (PEP 562), so that importing a light module of the
+package (hooks, for the helper processes) does not compile-load the whole runtime.
+"""
+
+from importlib import import_module
+from typing import Any
 
 from plc_runtime.engine.hooks import Driver, Publisher
-from plc_runtime.engine.runtime import DeployReport, Fault, Runtime, RuntimeStateError, RuntimeView, State
-from plc_runtime.engine.stats import TaskStats
 
-__all__ = [
-    "DeployReport", "Driver", "Fault", "Publisher", "Runtime", "RuntimeStateError", "RuntimeView", "State",
-    "TaskStats",
-]  # fmt: skip
+_LAZY = {
+    "DeployReport": "runtime", "Fault": "runtime", "Runtime": "runtime", "RuntimeStateError": "runtime",
+    "RuntimeView": "runtime", "State": "runtime", "TaskStats": "stats",
+}  # fmt: skip
+
+__all__ = ["Driver", "Publisher", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(import_module(f"plc_runtime.engine.{_LAZY[name]}"), name)
+    raise AttributeError(f"module 'plc_runtime.engine' has no attribute {name!r}")

@@ -16,6 +16,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
+STATUS = "STATUS"  # VarEntry.section of the runtime's read-only status tags (_PLC.*, _TASK.*, _DEV.*)
+
 if TYPE_CHECKING:
     from plc_runtime.engine.image import ProcessImage
     from plc_runtime.loader import VarEntry

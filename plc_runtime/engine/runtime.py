@@ -33,7 +33,7 @@ from typing import Any
 
 from plc_runtime.engine import program as programs
 from plc_runtime.engine import retain as retain_store
-from plc_runtime.engine.hooks import Driver, Publisher
+from plc_runtime.engine.hooks import STATUS, Driver, Publisher
 from plc_runtime.engine.image import SIZES, ProcessImage, check_address, codec, copy_in, copy_out
 from plc_runtime.engine.stats import StatsRecorder, TaskStats
 from plc_runtime.engine.watchdog import ScanWatchdog
@@ -61,7 +61,6 @@ SWITCH_INTERVAL_S = 0.00005
 # Nice value of the runtime's other threads: not preempted by other processes while holding the GIL.
 SERVER_NICE = -10
 FLUSH_S = 0.5  # how long stop/fault waits for the safe outputs to reach the devices
-STATUS = "STATUS"  # VarEntry.section of the read-only status tags
 
 
 class State(StrEnum):

@@ -20,10 +20,8 @@ import time
 from plc_runtime.engine.image import ProcessImage
 from plc_runtime.io.blocks import blocks
 from plc_runtime.io.exchange import STAMP, STATUS, ExchangeConfig, Span, area_sizes, words
-from plc_runtime.io.shared import Helper, Segment
+from plc_runtime.io.shared import Helper, Segment, start_helper
 from plc_runtime.project import Device
-
-START_TIMEOUT_S = 30.0  # the exchange process imports pymodbus before it answers
 
 
 class ModbusTcpDriver:
@@ -49,30 +47,25 @@ class ModbusTcpDriver:
 
     def start(self) -> None:
         """Start the exchange process; returns once it has mapped the shared memory."""
-        segment = Segment(area_sizes(self._in_spans, self._out_spans))
-        config = ExchangeConfig(self.device, self._in_spans, self._out_spans, segment.fd, self.priority)
-        try:
-            helper = Helper("plc_runtime.io.exchange", config, f"device {self.name}", segment)
-            try:
-                helper.line(START_TIMEOUT_S)
-            except RuntimeError:
-                helper.close(1.0)
-                raise
-        except BaseException:
-            segment.close()
-            raise
-        self._segment, self._helper = segment, helper
+        self._helper, self._segment, _ = start_helper(
+            "plc_runtime.io.exchange",
+            f"device {self.name}",
+            area_sizes(self._in_spans, self._out_spans),
+            lambda fd: ExchangeConfig(self.device, self._in_spans, self._out_spans, fd, self.priority),
+        )
         self._first_inputs()
 
     def _first_inputs(self) -> None:
-        """Wait up to the device timeout for a first read, so the first scan does not run on zeros
-        (an unreachable device: the runtime starts anyway, with the inputs at 0 and the device down)."""
+        """Wait up to the device timeout for a first read, so the first scan does not run on zeros;
+        a device that refuses the connection or does not answer in time starts as down (inputs 0)."""
         assert self._helper is not None
         self._helper.ring()
         deadline = time.monotonic() + self.device.timeout_s
         while self._inputs is None and self._helper.alive and time.monotonic() < deadline:
             time.sleep(0.002)
             self._take_inputs()
+            if self._read_status()[2]:  # an error already: the first attempt failed
+                return
 
     def read_inputs(self, image: ProcessImage) -> None:
         self._take_inputs()

@@ -31,11 +31,12 @@ import sys
 import tempfile
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 SEQ = struct.Struct("<Q")
 SHM_DIR = "/dev/shm"
 READ_TRIES = 100
+HELPER_START_S = 30.0  # a helper imports pymodbus before it answers
 
 
 class Area:
@@ -199,6 +200,25 @@ class Helper:
             self._proc.kill()
             self._proc.wait()
         self._proc.stdout.close()
+
+
+def start_helper(
+    module: str, what: str, sizes: list[int], config: Callable[[int], object]
+) -> tuple[Helper, Segment, str]:
+    """Shared memory of `sizes`, then `python -m module` given `config(fd of the memory)`; returns
+    once the helper has written its first line (its answer to starting), which it also returns.
+    RuntimeError naming `what` if it does not answer, with nothing left open."""
+    segment = Segment(sizes)
+    try:
+        helper = Helper(module, config(segment.fd), what, segment)
+        try:
+            return helper, segment, helper.line(HELPER_START_S)
+        except RuntimeError:
+            helper.close(1.0)
+            raise
+    except BaseException:
+        segment.close()
+        raise
 
 
 # ---- the helper's side ---------------------------------------------------------------------------

@@ -33,7 +33,8 @@ from fastapi.responses import JSONResponse, Response
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from plc_runtime import __version__
-from plc_runtime.engine.runtime import STATUS, Runtime, RuntimeStateError, State
+from plc_runtime.engine.hooks import STATUS
+from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
 from plc_runtime.engine.stats import TaskStats
 from plc_runtime.ladder_flow import Flow, LadderProgram, LadderViews, NotLadder, program_objects
 from plc_runtime.ladder_render import render

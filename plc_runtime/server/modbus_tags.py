@@ -15,12 +15,11 @@ import json
 import time
 
 from plc_runtime.engine.hooks import RuntimeView
-from plc_runtime.io.shared import Helper, Segment
+from plc_runtime.io.shared import Helper, Segment, start_helper
 from plc_runtime.server.tag_process import BEAT, TABLE_HEAD, TagProcessConfig, area_sizes
 from plc_runtime.server.tagimage import TagImage
 from plc_runtime.server.tagmap import Table, TagDef, TagSettings
 
-START_TIMEOUT_S = 30.0  # the server process imports pymodbus before it listens
 STOP_TIMEOUT_S = 10.0
 
 
@@ -94,18 +93,12 @@ class TagServer:
         """Listen and return the bound (host, port); TagServerError when the address cannot be used."""
         if self._helper is not None:
             raise RuntimeError("the tag server is already running")
-        segment = Segment(area_sizes())
-        config = TagProcessConfig(host, port, self.image.settings, segment.fd, self.frozen_s)
-        try:
-            helper = Helper("plc_runtime.server.tag_process", config, "tag server", segment)
-            try:
-                answer = helper.line(START_TIMEOUT_S)
-            except RuntimeError:
-                helper.close(1.0)
-                raise
-        except BaseException:
-            segment.close()
-            raise
+        helper, segment, answer = start_helper(
+            "plc_runtime.server.tag_process",
+            "tag server",
+            area_sizes(),
+            lambda fd: TagProcessConfig(host, port, self.image.settings, fd, self.frozen_s),
+        )
         if not answer.startswith("bound "):
             helper.close(STOP_TIMEOUT_S)
             segment.close()

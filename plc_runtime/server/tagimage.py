@@ -16,9 +16,12 @@ import sys
 import threading
 from array import array
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
-from plc_runtime.engine.hooks import RuntimeView
 from plc_runtime.server.tagmap import ENCODINGS, Table, TagDef, TagMapError, TagSettings, WordOrder, tag_map
+
+if TYPE_CHECKING:
+    from plc_runtime.engine.hooks import RuntimeView  # not imported: the tag server process does without
 
 # Modbus exception codes the image answers with.
 ILLEGAL_ADDRESS = 2

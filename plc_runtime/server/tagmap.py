@@ -14,10 +14,13 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
-from plc_runtime.engine.runtime import STATUS
+from plc_runtime.engine.hooks import STATUS
 from plc_runtime.lang.model import Location
-from plc_runtime.loader import VarEntry
+
+if TYPE_CHECKING:
+    from plc_runtime.loader import VarEntry
 
 
 class Table(StrEnum):
