@@ -4,11 +4,11 @@ The seed program (ladder_programs/silva2013.toml) runs against `plclab plant` ov
 (the plant in its own process), with the tag server attached, at 1, 2, 5 and 10 ms task
 intervals; each interval idle, then while CLIENTS Modbus clients (each its own process) read
 REGISTERS holding registers from the tag server as fast as they can. Every scan's figures are
-collected (not only the engine's p99 window). Before them, each interval measures the machine's
-floor ("bare"): a thread with the scan thread's scheduling and wait (SCHED_FIFO, sleep then spin)
-that does no work; its "overruns" are wake-ups more than one interval late, stalls that no program
-could have kept its deadline through. Target: at 2 ms, p99 lateness under 0.5 ms and no overrun
-over 10 minutes, idle and under load:
+collected (not only the engine's p99 window); the task watchdog is WATCHDOG_MS. Before them, each
+interval measures the machine's floor ("bare"): a thread with the scan thread's scheduling and
+wait (SCHED_FIFO, sleep then spin) that does no work; its "overruns" are wake-ups more than one
+interval late, stalls that no program could have kept its deadline through. Target: at 2 ms, p99
+lateness under 0.5 ms and no overrun over 10 minutes, idle and under load:
 
     .venv/bin/python benchmarks/bench_scan.py                          # 20 s per case, every interval
     .venv/bin/python benchmarks/bench_scan.py --intervals 2 --seconds 600   # the 10-minute target
@@ -40,6 +40,9 @@ from plc_runtime.server.tagmap import TagSettings, WordOrder
 REPO = Path(__file__).resolve().parent.parent
 PROJECT = REPO / "ladder_programs" / "silva2013.toml"
 WARMUP_S = 2.0
+# A stall of the machine longer than the default watchdog (10 intervals: 20 ms at 2 ms, and this VM
+# stalls a bare thread for 40 ms now and then) would end the run in FAULT: measure it as an overrun.
+WATCHDOG_MS = 1000.0
 SAMPLE_S = 0.5
 
 
@@ -89,7 +92,7 @@ def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, 
         project,
         retain=Retain(),
         tags=Endpoint(port=0),
-        tasks={name: TaskSettings(interval_ms=interval_ms) for name in ("CONTROL", "MAIN")},
+        tasks={name: TaskSettings(interval_ms, WATCHDOG_MS) for name in ("CONTROL", "MAIN")},
     )
     runtime = realtime(project)
     runtime.open()
