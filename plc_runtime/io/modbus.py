@@ -111,16 +111,14 @@ class ModbusTcpDriver:
         self._helper = self._segment = None
         self._inputs = None
 
-    @property
-    def ok(self) -> bool:
-        self._take_inputs()
-        fresh = time.monotonic() - self._last_ok <= self._stale_s
-        return self._read_status()[1] and self._inputs is not None and fresh and self._alive()
-
     def status(self) -> dict[str, object]:
-        ok = self.ok
-        _, connected, errors, reconnects, last_error = self._status
-        if self._helper is not None and not self._helper.alive:
+        """Called at every I/O scan: one look at the inputs, the status area and the process."""
+        self._take_inputs()
+        alive = self._helper is not None and self._helper.alive
+        _, connected, errors, reconnects, last_error = self._read_status()
+        fresh = time.monotonic() - self._last_ok <= self._stale_s
+        ok = connected and self._inputs is not None and fresh and alive
+        if self._helper is not None and not alive:
             state, last_error = "exchange process ended", "the exchange process ended; restart the runtime"
         else:
             state = "ok" if ok else "connected, not answering" if connected else "disconnected"
@@ -132,9 +130,6 @@ class ModbusTcpDriver:
             "reconnects": reconnects,
             "last_error": last_error,
         }
-
-    def _alive(self) -> bool:
-        return self._helper is not None and self._helper.alive
 
     def _take_inputs(self) -> None:
         """Decode the inputs once per read of the exchange (a read being written: keep the last)."""
