@@ -7,7 +7,9 @@ REGISTERS holding registers from the tag server as fast as they can. Every scan'
 collected (not only the engine's p99 window); the task watchdog is WATCHDOG_MS. Before them, each
 interval measures the machine's floor ("bare"): a thread with the scan thread's scheduling and
 wait (SCHED_FIFO, sleep then spin) that does no work; its "overruns" are wake-ups more than one
-interval late, stalls that no program could have kept its deadline through. Target: at 2 ms, p99
+interval late, stalls that no program could have kept its deadline through. "steal" is the time the
+hypervisor ran something else while this machine's CPUs had work (from /proc/stat; 0 on bare
+metal), in ms per second of the case summed over the CPUs. Target: at 2 ms, p99
 lateness under 0.5 ms and no overrun over 10 minutes, idle and under load:
 
     .venv/bin/python benchmarks/bench_scan.py                          # 20 s per case, every interval
@@ -44,6 +46,21 @@ WARMUP_S = 2.0
 # stalls a bare thread for 40 ms now and then) would end the run in FAULT: measure it as an overrun.
 WATCHDOG_MS = 1000.0
 SAMPLE_S = 0.5
+
+
+def steal_ms() -> float | None:
+    """CPU time taken by the hypervisor so far, summed over the CPUs (None off Linux)."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+    except OSError:
+        return None
+    return int(fields[8]) * 1000 / os.sysconf("SC_CLK_TCK") if len(fields) > 8 else None
+
+
+def stolen(before: float | None, seconds: float) -> float | None:
+    """ms of steal per second since `before` (a steal_ms() reading)."""
+    after = steal_ms()
+    return None if before is None or after is None else (after - before) / seconds
 
 
 def start_plant() -> tuple[subprocess.Popen, int]:
@@ -149,14 +166,17 @@ def bare_case(interval_ms: float, seconds: float, priority: int) -> dict:
                 deadline += interval
 
     thread = threading.Thread(target=loop, name="bare-scan")
+    start, steal0 = time.monotonic(), steal_ms()
     thread.start()
     thread.join()
+    steal = stolen(steal0, time.monotonic() - start)
     lates = np.array(late) / 1000
     return {
         "scans": len(lates),
         "overruns": int((lates >= interval / 1000).sum()),
         "late": np.percentile(lates, [50, 99, 100]),
         "scheduling": scheduling[0],
+        "steal": steal,
     }
 
 
@@ -164,7 +184,7 @@ def _measure(runtime: Runtime, seconds: float, clients: int, workers: list, stop
     ((task, recorder),) = runtime.recorders().items()
     execs, lates = [], []
     seen, overruns0 = recorder.cycles, recorder.overruns
-    start = time.monotonic()
+    start, steal0 = time.monotonic(), steal_ms()
     while time.monotonic() - start < seconds:
         time.sleep(SAMPLE_S)
         cycles = recorder.cycles
@@ -185,10 +205,15 @@ def _measure(runtime: Runtime, seconds: float, clients: int, workers: list, stop
         "late": np.percentile(late, [50, 99, 100]),
         "exec": np.percentile(e, [50, 99, 100]),
         "rate": requests / elapsed,
+        "steal": stolen(steal0, elapsed),
         "state": runtime.state.value,
         "device": runtime.read(f"_DEV.{runtime.project.devices[0].name.upper()}.OK"),
         "scheduling": runtime.scheduling,
     }
+
+
+def cell(steal: float | None) -> str:
+    return "-" if steal is None else f"{steal:.1f}"
 
 
 def main() -> None:
@@ -217,19 +242,22 @@ def main() -> None:
         "p99",
         "max",
         "req/s",
+        "steal",
     )
     print("  ".join(f"{h:>9}" for h in header))
     try:
         for ms in (float(x) for x in args.intervals.split(",")):
             floor = bare_case(ms, args.seconds, load_project(PROJECT).realtime_priority)
             cells = [f"{ms:g} ms", "bare", floor["scans"], floor["overruns"],
-                     *(f"{v:.0f}" for v in floor["late"]), "-", "-", "-", "-"]  # fmt: skip
+                     *(f"{v:.0f}" for v in floor["late"]), "-", "-", "-", "-",
+                     cell(floor["steal"])]  # fmt: skip
             print("  ".join(f"{c:>9}" for c in cells), flush=True)
             for clients in loads:
                 r = run_case(plant_port, ms, args.seconds, clients, args.registers)
                 load = f"{clients}x{args.registers}" if clients else "idle"
                 cells = [f"{ms:g} ms", load, r["scans"], r["overruns"], *(f"{v:.0f}" for v in r["late"]),
-                         *(f"{v:.0f}" for v in r["exec"]), f"{r['rate']:.0f}"]  # fmt: skip
+                         *(f"{v:.0f}" for v in r["exec"]), f"{r['rate']:.0f}",
+                         cell(r["steal"])]  # fmt: skip
                 note = (
                     ""
                     if r["state"] == "RUN" and r["device"]
