@@ -7,10 +7,15 @@ poll) and this script, which plays the browsers with the `websockets` client.
    and a WebSocket client times the message carrying the new OUT_V (one write every ~100 ms, random
    phase against the poll). The time includes the PLC applying the write at its next scan.
 2. Load: the program changes 12 tags every scan, so each client gets a message every poll (20 Hz).
-   For 0 and 20 clients, over PHASE_S each: the HMI process's CPU (from /proc) and the PLC's
-   p99 wake-up lateness (GET /api/stats after POST /api/plc/restart resets the statistics).
+   Phases of PHASE_S with 0 and with 20 clients alternate over ROUNDS rounds (0, 20, then 20, 0,
+   so that a drift of the machine weighs on both alike); in each, the HMI process's CPU (from /proc)
+   and the PLC's p99 wake-up lateness (GET /api/stats after POST /api/plc/restart resets the
+   statistics). One phase before the HMI starts gives the PLC alone. The verdict on "no measurable
+   change" is a two-sided Mann-Whitney U test of the 20-client phases' p99 against the 0-client
+   phases' (scipy): a change is measured when p < 0.05, the machine's own variation between phases
+   of one kind being the yardstick.
 
-Run: .venv/bin/python benchmarks/bench_hmi.py [--changes 200] [--phase-s 10]
+Run: .venv/bin/python benchmarks/bench_hmi.py [--changes 200] [--phase-s 10] [--rounds 6]
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from pathlib import Path
 import httpx
 import websockets
 from pymodbus.client import AsyncModbusTcpClient
+from scipy.stats import mannwhitneyu
 
 REPO = Path(__file__).resolve().parent.parent
 PROGRAM = """PROGRAM MAIN
@@ -146,6 +152,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--changes", type=int, default=200)
     parser.add_argument("--phase-s", type=float, default=10.0)
+    parser.add_argument("--rounds", type=int, default=6)
     args = parser.parse_args()
     tags_port, api_port, hmi_port = free_port(), free_port(), free_port()
     procs: list[subprocess.Popen] = []
@@ -196,10 +203,11 @@ def main() -> None:
             times = asyncio.run(latency(hmi_url, tags_port, address["IN_V"], args.changes))
             q = statistics.quantiles(times, n=100)
             results["latency_ms"] = {"n": len(times), "p50": q[49], "p95": q[94], "max": max(times)}
-            for clients in (0, CLIENTS):
-                results["phases"].append(
-                    asyncio.run(load_phase(hmi_url, api_url, hmi.pid, clients, args.phase_s))
-                )
+            for r in range(args.rounds):
+                for clients in (0, CLIENTS) if r % 2 == 0 else (CLIENTS, 0):
+                    results["phases"].append(
+                        asyncio.run(load_phase(hmi_url, api_url, hmi.pid, clients, args.phase_s))
+                    )
         finally:
             for proc in procs[::-1]:
                 proc.terminate()
@@ -227,13 +235,27 @@ def report(results: dict) -> None:
         f"PLC tag change -> WebSocket client, {lat['n']} changes, 50 ms poll: "
         f"p50 {lat['p50']:.1f} ms, p95 {lat['p95']:.1f} ms, max {lat['max']:.1f} ms"
     )
-    print("| WebSocket clients | HMI CPU | PLC lateness p99 | PLC lateness max | messages/client/s |")
-    print("|---|---|---|---|---|")
-    for p in results["phases"]:
+    print("| phase | WebSocket clients | HMI CPU | PLC lateness p99 | PLC lateness max | messages/client/s |")
+    print("|---|---|---|---|---|---|")
+    for n, p in enumerate(results["phases"]):
         print(
-            f"| {p['clients']} | {p['hmi_cpu_pct']:.1f} % | {p['plc_lateness_p99_us']:.0f} µs | "
+            f"| {n} | {p['clients']} | {p['hmi_cpu_pct']:.1f} % | {p['plc_lateness_p99_us']:.0f} µs | "
             f"{p['plc_lateness_max_us']:.0f} µs | {p['messages_per_client_s']:.1f} |"
         )
+    by = {c: [p for p in results["phases"] if p["clients"] == c] for c in (0, CLIENTS)}
+    for c, phases in by.items():
+        p99 = [p["plc_lateness_p99_us"] for p in phases]
+        cpu = statistics.median(p["hmi_cpu_pct"] for p in phases)
+        print(
+            f"{c} clients, {len(p99)} phases: HMI CPU median {cpu:.1f} %, PLC p99 lateness median "
+            f"{statistics.median(p99):.0f} µs (range {min(p99):.0f}-{max(p99):.0f})"
+        )
+    if all(len(phases) >= 2 for phases in by.values()):
+        test = mannwhitneyu(
+            [p["plc_lateness_p99_us"] for p in by[CLIENTS]], [p["plc_lateness_p99_us"] for p in by[0]]
+        )
+        verdict = "a measurable change" if test.pvalue < 0.05 else "no measurable change"
+        print(f"PLC p99 lateness, {CLIENTS} clients against 0: Mann-Whitney p = {test.pvalue:.2f}, {verdict}")
 
 
 if __name__ == "__main__":
