@@ -70,9 +70,9 @@ class Mimic:
 
 # Per-rig defaults, from plant_sim/rigs/*.toml (hmi_web does not import plant_sim; a test compares).
 MIMIC_RIGS = {
-    # x_stop 0.16 m, the program trips at +-15 cm, v_max 10 V. The seed gives no rod length: 34.3 cm is
-    # the simple pendulum of the identified swing frequency, g / rod_wn2 = 9.81 / 28.62 m.
-    "silva2013": Mimic("silva2013", 38.0, 16.0, 15.0, 34.3, 10.0, 1, 45.0),
+    # x_stop 0.16 m, the program trips at +-15 cm, v_max 10 V; rod 50.4 cm as measured (S1 sec. 4.1:
+    # l = 0.504 m, whose half gives the seed's Br), a uniform rod swinging at the identified rod_wn2.
+    "silva2013": Mimic("silva2013", 38.0, 16.0, 15.0, 50.4, 10.0, 1, 45.0),
     # x_stop 0.25 m, no travel trip in quanser_ip02.st, v_max 24 V (the drive's range), positive alpha
     # leans toward -x; rod 2 lp = 35.6 cm (uniform rod, lp = 0.1778 m pivot to centre of mass).
     "quanser_ip02": Mimic("quanser_ip02", 56.0, 25.0, None, 35.6, 24.0, -1, 45.0),

@@ -30,7 +30,8 @@ def test_each_rig_default_agrees_with_the_plant_preset(rig: str) -> None:
     assert mimic.volts_max == rig_preset["drive"]["v_max"]
     assert mimic.fell_deg == rig_preset["sensors"]["rod_fell_deg"]
     if rig == "silva2013":
-        assert mimic.rod_cm == pytest.approx(100 * G / rig_preset["model"]["rod_wn2"], abs=0.05)
+        # a uniform rod pivoted at one end swings at wn^2 = 3 g / (2 L): the drawn rod is the identified one
+        assert 3 * G / (2 * mimic.rod_cm / 100) == pytest.approx(rig_preset["model"]["rod_wn2"], rel=0.03)
         assert (mimic.limit_cm, mimic.theta_sign) == (15.0, 1)
     else:
         assert mimic.rod_cm == pytest.approx(200 * rig_preset["model"]["lp"], abs=0.05)
