@@ -13,7 +13,7 @@ import * as live from "./live.js";
 // the width with the rail unless the rod would be taller than ROD_MAX_PX; then all is drawn smaller.
 const W = 800;
 const CENTER = W / 2;
-const TOP = 44; // room for the limit captions above the rod
+const TOP = 44; // room for the limit captions above the rod (each outside its limit line)
 const ROD_MAX_PX = 280;
 const CART = { width: 76, height: 28 };
 const BAR = { below: 84, half: 250, height: 16 };
@@ -65,7 +65,7 @@ function drawRail(g) {
       svg("line", { class: "limit", x1: x, x2: x, y1: 20, y2: railY + 4 }),
       svg(
         "text",
-        { class: "caption", x: x + side * -4, y: 34, "text-anchor": side < 0 ? "start" : "end" },
+        { class: "caption", x: x + side * 4, y: 34, "text-anchor": side < 0 ? "end" : "start" },
         `${side < 0 ? "−" : "+"}${g.limit_cm} cm limit`,
       ),
     );
