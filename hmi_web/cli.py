@@ -129,7 +129,11 @@ def serve(args: argparse.Namespace, config, plc: Endpoint, plant: Endpoint | Non
 
 
 def add_user(users: Users, name: str, role: str) -> int:
-    password = os.environ.get(PASSWORD_ENV) or ask_password(name)
+    try:
+        password = os.environ.get(PASSWORD_ENV) or ask_password(name)
+    except EOFError:
+        print("\nplclab hmi: no password given; nothing saved", file=sys.stderr)
+        return 2
     if password is None:
         print(f"plclab hmi: no terminal to ask for the password; set {PASSWORD_ENV}", file=sys.stderr)
         return 2
@@ -143,24 +147,36 @@ def add_user(users: Users, name: str, role: str) -> int:
 
 
 def first_user(users: Users) -> bool:
-    """`admin` from PLCLAB_HMI_ADMIN_PASSWORD, else with a one-time password printed once.
-
-    Never a prompt here: `plclab demo` starts the HMI on the user's terminal and waits for its port."""
+    """`admin` from PLCLAB_HMI_ADMIN_PASSWORD, else asked for on a terminal, else with a one-time
+    password printed once (docker, or `plclab demo`, which starts the HMI with no stdin)."""
     password = os.environ.get(ADMIN_PASSWORD_ENV)
-    generated = password is None
-    if generated:
-        password = secrets.token_urlsafe(12)
-    try:
-        users.set("admin", password, "admin")
-    except UserError as exc:
-        print(f"plclab hmi: {ADMIN_PASSWORD_ENV}: {exc}", file=sys.stderr)
-        return False
-    if generated:
-        print(
-            f"plclab hmi: first start: log in as admin with password {password} "
-            "(shown once; change it under Users)",
-            flush=True,
-        )
+    if password is not None:
+        try:
+            users.set("admin", password, "admin")
+        except UserError as exc:
+            print(f"plclab hmi: {ADMIN_PASSWORD_ENV}: {exc}", file=sys.stderr)
+            return False
+        return True
+    if sys.stdin.isatty():
+        print("plclab hmi: first start: choose the password of user admin (role admin)", flush=True)
+        while True:
+            try:
+                password = ask_password("admin")
+            except EOFError:
+                print("\nplclab hmi: no password given; no user created", file=sys.stderr)
+                return False
+            try:
+                users.set("admin", password or "", "admin")
+                return True
+            except UserError as exc:
+                print(f"plclab hmi: {exc}; try again", file=sys.stderr)
+    password = secrets.token_urlsafe(12)
+    users.set("admin", password, "admin")
+    print(
+        f"plclab hmi: first start: log in as admin with password {password} "
+        "(shown once; change it under Users)",
+        flush=True,
+    )
     return True
 
 

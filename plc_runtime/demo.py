@@ -130,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
                 return 1
         for service in chosen:
             argv = [sys.executable, "-m", "plc_runtime.cli", service.command, *service.argv]
-            procs[service.name] = proc = subprocess.Popen(argv)
+            # no stdin: the services never prompt (the HMI's first start prints a password instead)
+            procs[service.name] = proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL)
             if not wait_for_port(service.port, 30.0, proc):
                 print(f"plclab demo: {service.name} did not start (command: {' '.join(argv[2:])})")
                 return 1

@@ -1,9 +1,11 @@
-"""`plclab hmi`: users from the command line; a first start without a terminal prints a password."""
+"""`plclab hmi`: users from the command line; a first start asks for the admin password on a
+terminal, and prints a one-time one without a terminal."""
 
 from __future__ import annotations
 
 import os
 import re
+import select
 import subprocess
 import sys
 import time
@@ -79,3 +81,68 @@ def test_first_start_without_a_terminal_prints_a_one_time_admin_password(tmp_pat
     finally:
         proc.terminate()
         proc.wait(10)
+
+
+class Terminal:
+    """The master side of a pseudo-terminal: what the program wrote, and typing into it."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd, self.seen = fd, ""
+
+    def wait_for(self, text: str, timeout: float = 20.0) -> None:
+        deadline = time.monotonic() + timeout
+        while text not in self.seen:
+            assert time.monotonic() < deadline, f"no {text!r} on the terminal; it shows {self.seen!r}"
+            if select.select([self.fd], [], [], 0.1)[0]:
+                self.seen += os.read(self.fd, 4096).decode(errors="replace")
+        self.seen = self.seen.split(text, 1)[1]
+
+    def type(self, line: str) -> None:
+        os.write(self.fd, line.encode() + b"\n")
+
+
+def login(port: int, password: str) -> int:
+    return httpx.post(
+        f"http://127.0.0.1:{port}/auth/login", json={"username": "admin", "password": password}
+    ).status_code
+
+
+def test_first_start_on_a_terminal_asks_for_the_admin_password(tmp_path):
+    port = free_port()
+    argv = [sys.executable, "-m", "plc_runtime.cli", "hmi", "--plc", "127.0.0.1:1", "--api", ""]
+    master, slave = os.openpty()
+    proc = subprocess.Popen(
+        [*argv, "--port", str(port)],
+        cwd=REPO,
+        env=hmi_env(tmp_path),
+        stdin=slave,
+        stdout=slave,
+        stderr=slave,
+        start_new_session=True,  # no controlling terminal: getpass reads the pty on stdin
+    )
+    os.close(slave)
+    term = Terminal(master)
+    try:
+        term.wait_for("choose the password of user admin")
+        for password, answer in (
+            ("short", "at least 8 characters; try again"),
+            ("a-good-password", "1 user(s) in"),
+        ):
+            term.wait_for("password for admin: ")
+            term.type(password)
+            term.wait_for("again: ")
+            term.type(password)
+            term.wait_for(answer)
+        deadline = time.monotonic() + 20
+        while True:
+            try:
+                assert login(port, "a-good-password") == 200
+                break
+            except httpx.ConnectError:
+                assert time.monotonic() < deadline and proc.poll() is None
+                time.sleep(0.1)
+        assert login(port, "short") == 401
+    finally:
+        proc.terminate()
+        proc.wait(10)
+        os.close(master)
