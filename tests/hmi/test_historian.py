@@ -9,6 +9,8 @@ from hmi_web.historian import Historian
 
 def test_retention_drops_old_samples_and_memory_holds_the_recent_ones(tmp_path):
     historian = Historian(tmp_path / "h.sqlite", retention_h=1.0, memory_s=10.0)
+    # WAL: the trend queries of the page read while the poller writes
+    assert historian.db.execute("PRAGMA journal_mode").fetchone() == ("wal",)
     hour = 3_600_000
     for t in range(0, 20_000, 1000):
         historian.record(t, [("X", float(t))])
