@@ -159,6 +159,69 @@ def test_overview_tags_and_trend_show_live_values(bench: Bench, login) -> None:
     write_int(bench, "PENDULUM.SETPOINTMODE", 0)
 
 
+def trend_csv(page) -> list[dict[str, str]]:
+    with page.expect_download() as download:
+        page.click("#trend-csv")
+    return list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+
+
+def test_trend_windows_pause_zoom_cursor_and_history(bench: Bench, login) -> None:
+    balance(bench)  # a sine set-point keeps the pens moving (set on the PLC directly)
+    write_real(bench, "PENDULUM.SETPOINTAMPLITUDE", 0.04)
+    write_real(bench, "PENDULUM.SETPOINTPERIOD", 3.0)
+    write_int(bench, "PENDULUM.SETPOINTMODE", 2)
+    page = login("viewer")
+    page.click("a[data-screen=trends]")
+    windows = page.eval_on_selector_all(
+        "#trend-window option", "options => options.map(o => Number(o.value))"
+    )
+    assert windows[0] == 10 and windows[-1] == 24 * 3600 and windows == sorted(windows)
+    page.select_option("#trend-window", "30")
+    page.wait_for_timeout(2500)
+
+    page.click("#trend-pause")
+    assert page.inner_text("#trend-state") == "PAUSED"
+    paused = trend_csv(page)
+    page.wait_for_timeout(1000)
+    assert trend_csv(page) == paused, "a paused trend kept moving"
+    page.click("#trend-pause")
+    assert page.inner_text("#trend-state") == "LIVE"
+    page.wait_for_timeout(1000)
+    live = trend_csv(page)
+    assert int(live[-1]["epoch_ms"]) > int(paused[-1]["epoch_ms"]), "the resumed trend did not move on"
+
+    over = page.locator("#trend-chart .u-over")
+    box = over.bounding_box()
+    assert box is not None
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + box["width"] * 0.5, y)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * 0.8, y, steps=5)
+    page.mouse.up()
+    page.wait_for_function("document.querySelector('#trend-state').textContent === 'ZOOMED'")
+    zoomed = trend_csv(page)
+    span = int(zoomed[-1]["epoch_ms"]) - int(zoomed[0]["epoch_ms"])
+    assert zoomed and span < 0.4 * 30_000, f"the zoom shows {span} ms of a 30 s window"
+    page.mouse.move(box["x"] + box["width"] * 0.6, y)
+    legend = page.locator("#trend-chart .u-legend .u-series").nth(1).locator(".u-value")
+    assert legend.inner_text() not in ("", "--"), "no cursor read-out in the legend"
+    shot(page, "trends-zoomed")
+    over.dblclick()
+    page.wait_for_function("document.querySelector('#trend-state').textContent === 'LIVE'")
+
+    end = time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(time.time() - 5))
+    page.fill("#trend-end", end)
+    page.dispatch_event("#trend-end", "change")
+    page.wait_for_function("document.querySelector('#trend-state').textContent === 'HISTORY'")
+    history = trend_csv(page)
+    assert history, "the historical window is empty"
+    last = int(history[-1]["epoch_ms"]) / 1000
+    assert last <= time.mktime(time.strptime(end, "%Y-%m-%dT%H:%M:%S")) + 1
+    page.click("#trend-live")
+    assert page.inner_text("#trend-state") == "LIVE"
+    write_int(bench, "PENDULUM.SETPOINTMODE", 0)
+
+
 def test_operator_set_point_reaches_the_plc(bench: Bench, login) -> None:
     page = login("operator")
     page.click("a[data-screen=operator]")
@@ -250,6 +313,10 @@ def test_hard_push_drops_the_rod_and_the_operator_acknowledges(bench: Bench, log
     acked = [a for a in alarms if a["name"] == "ROD_FELL" and a["event"] == "acked"]
     assert acked and acked[-1]["user"] == "operator"
     shot(page, "alarms")
+    with page.expect_download() as download:
+        page.click("#alarm-history-csv")
+    rows = list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+    assert ("ROD_FELL", "acked", "operator") in [(r["name"], r["event"], r["user"]) for r in rows]
 
     # the instructor stands the rod up again and the operator restarts the loop
     page.click("a[data-screen=operator]")
