@@ -167,7 +167,7 @@ MOV(PositionIntegral.XOUT, xi);
 CPT(u, -(K1 * (x - Setpoint) + K2 * beta + K3 * x_dot + K4 * theta) - KI * xi);
 
 (* the clamp to -U_MAX..U_MAX, and 0 V while the loop is open *)
-GEQ(ABS(u), U_MAX) OTE(Saturated);
+XIC(Running) GEQ(ABS(u), U_MAX) OTE(Saturated);
 LIMIT(-U_MAX, u, U_MAX, OUT => u);
 XIO(Running) MOV(0.0, u);
 

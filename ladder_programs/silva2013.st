@@ -180,7 +180,7 @@ RefModel(RESET := NOT bob2, XIN := Setpoint, TAU := T#500ms);
 PositionIntegral(RUN := bob2 AND NOT Saturated, R1 := NOT Running, XIN := x - RefModel.XOUT, X0 := 0.0);
 xi := PositionIntegral.XOUT;
 u := -(K1 * (x - Setpoint) + K2 * beta + K3 * x_dot + K4 * theta) - KI * xi;
-Saturated := ABS(u) >= U_MAX;
+Saturated := Running AND ABS(u) >= U_MAX;  (* a stopped loop drives 0 V: nothing is clamped *)
 u := LIMIT(-U_MAX, u, U_MAX);
 IF NOT Running THEN
     u := 0.0;

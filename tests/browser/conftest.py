@@ -17,6 +17,7 @@ import urllib.request
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import pytest
 from playwright import sync_api as playwright_sync  # the `browser` extra, installed by make test
@@ -150,12 +151,21 @@ def browser() -> Iterator:
 
 @pytest.fixture
 def login(browser, bench: Bench):
-    """login(role) -> a logged-in page; every page's console errors fail the test."""
+    """login(role) -> a logged-in page; every page's console errors fail the test, and so does any
+    request to another origin than the HMI's (the page must work offline: no CDN)."""
     contexts = []
     errors: list[str] = []
+    foreign: list[str] = []
+    origin = urlsplit(bench.url).netloc
+
+    def check_origin(url: str) -> None:
+        parts = urlsplit(url)
+        if parts.scheme not in ("data", "blob") and parts.netloc != origin:
+            foreign.append(url)
 
     def open_as(role: str):
         context = browser.new_context(viewport={"width": 1440, "height": 900}, accept_downloads=True)
+        context.on("request", lambda request: check_origin(request.url))
         contexts.append(context)
         page = context.new_page()
         page.on("pageerror", lambda exc: errors.append(str(exc)))
@@ -171,6 +181,7 @@ def login(browser, bench: Bench):
     for context in contexts:
         context.close()
     assert not errors, f"errors in the page: {errors}"
+    assert not foreign, f"the page asked another origin for: {foreign}"
 
 
 def shot(page, name: str) -> Path:

@@ -263,10 +263,20 @@ def test_operator_set_point_reaches_the_plc(bench: Bench, login) -> None:
     assert read_tag(bench, "PENDULUM.SETPOINTPERIOD") == 4.5
     shot(page, "tags-operator")
     page.click("a[data-screen=operator]")
+    page.click('#op-mode button[data-mode="SINE"]')
+    page.wait_for_selector('#op-mode button[data-mode="SINE"].on')
+    assert read_tag(bench, "PENDULUM.SETPOINTMODE") == 2
     page.click('#op-mode button[data-mode="HOLD"]')
     page.fill("#op-base", "0")
     page.click("#op-base-apply")
     page.wait_for_function("document.querySelector('[data-now=\"base\"]').textContent.startsWith('0.0')")
+
+    balance(bench)
+    page.wait_for_selector("#op-running.on", timeout=LIVE_S * 1000)
+    page.click("#op-stop")
+    page.wait_for_selector("#op-running:not(.on)", timeout=LIVE_S * 1000)
+    assert read_tag(bench, "PENDULUM.RUNNING") is False
+    balance(bench)  # the next tests start from a balanced rod
 
 
 def test_viewer_cannot_write(bench: Bench, login) -> None:
@@ -324,6 +334,32 @@ def test_hard_push_drops_the_rod_and_the_operator_acknowledges(bench: Bench, log
     page.wait_for_function("!document.querySelector('[data-lamp=\"fell\"]').classList.contains('on')")
     page.click("#op-start")
     page.wait_for_selector("#op-running.on", timeout=LIVE_S * 1000)
+
+
+def test_a_cart_against_an_end_stop_lights_its_lamp_and_raises_its_alarm(bench: Bench, login) -> None:
+    page = login("operator")
+    # set-up straight to the devices: the loop stopped (0 V), then the rig's cart pushed with 10 N
+    # for 1 s (HR2 mN, HR3 ms, coil C3), far past the +16 cm stop
+    stop = bench.tag_map["PENDULUM.STOP"]["address"]
+    write_coil(bench.tag_port, stop, True)
+    write_coil(bench.tag_port, stop, False)
+    client = ModbusTcpClient("127.0.0.1", port=bench.plant_port)
+    assert client.connect()
+    try:
+        client.write_registers(2, [10_000, 1_000])
+        client.write_coil(3, True)
+    finally:
+        client.close()
+    page.wait_for_selector('[data-lamp="endPos"].on', timeout=LIVE_S * 1000)
+    assert "on" not in (page.get_attribute('[data-lamp="endNeg"]', "class") or "")
+    page.wait_for_selector('#screen-overview tr.unacked[data-alarm="END_STOP_POS"]', timeout=LIVE_S * 1000)
+    shot(page, "overview-end-stop")
+    page.click("a[data-screen=alarms]")
+    page.locator('#screen-alarms tr[data-alarm="END_STOP_POS"] button.ack').click()
+    page.wait_for_selector('#screen-alarms tr.unacked[data-alarm="END_STOP_POS"]', state="detached")
+    balance(bench)  # the rig reset (cart back at 0) and the loop started again
+    page.click("a[data-screen=overview]")
+    page.wait_for_selector('[data-lamp="endPos"]:not(.on)', timeout=LIVE_S * 1000)
 
 
 def test_deploy_with_a_syntax_error_shows_it_and_keeps_the_old_program(bench: Bench, login) -> None:

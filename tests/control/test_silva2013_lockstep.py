@@ -181,6 +181,7 @@ def test_start_is_refused_while_a_reading_is_out_of_range(make_rig):
     press_start(rig)
     rig.run(0.5)
     assert set(rig.trace.motor) == {0} and not rig.read("Running") and not rig.read("DriveEnable")
+    assert not rig.read("Saturated")  # the law's value is far beyond 10 V, but an open loop clamps nothing
 
 
 def test_stop_opens_the_loop_and_switches_the_drive_off(make_rig):
