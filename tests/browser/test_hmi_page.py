@@ -396,6 +396,29 @@ def test_deploy_with_a_syntax_error_shows_it_and_keeps_the_old_program(bench: Be
     assert running[1]["text"] == text, "the runtime no longer runs the original text"
 
 
+def test_an_engineer_forces_a_variable_and_releases_it(bench: Bench, login) -> None:
+    page = login("engineer")
+    page.click("a[data-screen=engineering]")
+    page.fill("#force-path", "pendulum.SetpointBase")
+    page.fill("#force-value", "0.02")
+    page.press("#force-value", "Enter")
+    row = page.locator("#forced tr", has_text="PENDULUM.SETPOINTBASE")
+    row.wait_for()
+    assert "0.02" in row.inner_text()
+    assert abs(read_tag(bench, "PENDULUM.SETPOINTBASE") - 0.02) < 1e-6
+    write_real(bench, "PENDULUM.SETPOINTBASE", 0.0)  # a Modbus write does not beat a force
+    page.wait_for_timeout(300)
+    assert abs(read_tag(bench, "PENDULUM.SETPOINTBASE") - 0.02) < 1e-6
+    shot(page, "engineering-forced")
+    row.locator("button", has_text="Release").click()
+    page.wait_for_function("document.querySelector('#forced').textContent.includes('No variable is forced')")
+    write_real(bench, "PENDULUM.SETPOINTBASE", 0.0)
+    deadline = time.monotonic() + LIVE_S
+    while read_tag(bench, "PENDULUM.SETPOINTBASE") != 0.0:
+        assert time.monotonic() < deadline, "the released variable does not take writes again"
+        time.sleep(0.05)
+
+
 def comm_lost_row(page, screen: str, state: str):
     selector = f'#screen-{screen} tr[data-alarm="PLC_COMM_LOST"][data-state="{state}"]'
     page.wait_for_selector(selector, timeout=LIVE_S * 1000)
