@@ -46,6 +46,7 @@ TABLE_HEAD = struct.Struct("<QQQ")  # generation, bytes, write batches the runti
 TABLE_BYTES = {table: 65536 * (1 if table.bits else 2) for table in Table}
 BEAT = struct.Struct("<d")  # monotonic time of the last publish
 HOLD_S = 0.02  # how often a held request looks again whether the runtime publishes
+MAP_WAIT_S = 1.0  # how long a request waits for the map its table was published for
 
 
 def area_sizes() -> list[int]:
@@ -101,10 +102,22 @@ class SharedTags:
         while time.monotonic() - BEAT.unpack(self.beat.read()[1])[0] > self.frozen_s:
             await asyncio.sleep(HOLD_S)
 
-    def refresh(self, table: Table) -> None:
+    async def current(self, table: Table) -> None:
+        """Refresh `table` before a request. A table published for a map that has not arrived yet
+        waits for it (up to MAP_WAIT_S): the runtime sends a map before the tables published for
+        it, so it is in the pipe already, and a request just after a start or a deploy is then
+        answered from the new map instead of refused as an unknown address."""
+        deadline = time.monotonic() + MAP_WAIT_S
+        while not self.refresh(table) and time.monotonic() < deadline:
+            await asyncio.sleep(HOLD_S)
+
+    def refresh(self, table: Table) -> bool:
+        """Load `table` if the runtime has published it since; False when what is published there
+        is for a map not received yet (the one before is kept) or was being rewritten."""
         area = self.areas[table]
-        if area.seq == self.loaded[table]:
-            return
+        seq = area.seq
+        if seq in (0, self.loaded[table]):  # never published, or loaded already
+            return True
         generation, length, _ = TABLE_HEAD.unpack(area.read(TABLE_HEAD.size)[1])
         if self.pending is not None and generation == self.pending[1]:
             self.image.serve(*self.pending)
@@ -112,17 +125,18 @@ class SharedTags:
             self.loaded = dict.fromkeys(Table, -1)
             self.echoes = []
         if generation != self.image.generation:
-            return  # published for a map not received yet: keep serving the one before
+            return False
         seq, data = area.read(TABLE_HEAD.size + length)
         head_generation, head_length, taken = TABLE_HEAD.unpack_from(data)
         if (head_generation, head_length) != (generation, length):
-            return
+            return False
         self.image.load(table, data[TABLE_HEAD.size :])
         self.loaded[table] = seq
         self.echoes = [e for e in self.echoes if e[0] > taken or e[1] is not table]
         for _, echo_table, address, values in self.echoes:
             if echo_table is table:
                 self.image.echo(table, address, values)
+        return True
 
 
 class _TagContext(ModbusServerContext):
@@ -145,7 +159,7 @@ class _TagContext(ModbusServerContext):
     ) -> list[int] | list[bool] | ExcCodes:
         table = FUNCTION_TABLES[func_code]
         await self.tags.live()
-        self.tags.refresh(table)
+        await self.tags.current(table)
         result = self.tags.image.read(table, address, count)
         return ExcCodes(result) if isinstance(result, int) else result
 
@@ -154,7 +168,7 @@ class _TagContext(ModbusServerContext):
     ) -> ExcCodes | None:
         table = FUNCTION_TABLES[func_code]
         await self.tags.live()
-        self.tags.refresh(table)
+        await self.tags.current(table)
         code = self.tags.write(table, address, list(values))
         return None if code is None else ExcCodes(code)
 

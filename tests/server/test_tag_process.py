@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+
 from plc_runtime.io.shared import Segment
 from plc_runtime.loader import load_sources
 from plc_runtime.server.modbus_tags import TagServer
@@ -71,6 +73,32 @@ def test_a_read_after_a_write_shows_the_written_value_until_the_runtime_has_take
         runtime_side.publish(plc)
         served.refresh(HR)
         assert served.image.read(HR, 1024, 1) == [43] and served.echoes == []
+    finally:
+        runtime_side._segment = runtime_side._helper = None
+        segment.close()
+
+
+def test_a_request_between_the_tables_and_their_map_waits_for_the_map():
+    """The runtime sends a map, then publishes its tables; a request served after the tables but
+    before the map's message was read (just after a start, or a deploy) waits for the map instead
+    of answering from the map before (at a start: none, every address refused)."""
+    runtime_side = TagServer()
+    segment = Segment(area_sizes())
+    runtime_side._segment = segment
+    runtime_side._helper = pipe = _Pipe()
+    served = SharedTags(TagImage(), segment.areas, None)
+    try:
+        runtime_side.publish(view(OLD, 1))
+        assert not served.refresh(HR)  # published for generation 1, whose map is still in the pipe
+        _, generation, tags, error = pipe.sent[-1]
+
+        async def request() -> list[int] | int:
+            asyncio.get_running_loop().call_later(0.05, served.offer, tags, generation, error)
+            await served.current(HR)
+            return served.image.read(HR, 1024, 1)
+
+        assert asyncio.run(request()) == [7]
+        assert served.refresh(HR)
     finally:
         runtime_side._segment = runtime_side._helper = None
         segment.close()
