@@ -44,8 +44,9 @@ def save(path: Path, program: str, values: dict[str, tuple[str, Any]]) -> None:
         os.close(dir_fd)
 
 
-def load(path: Path, types: dict[str, str]) -> RetainLoad:
-    """The saved values whose path and type match `types` (path -> IEC type); the rest is reported."""
+def load(path: Path, program: str, types: dict[str, str]) -> RetainLoad:
+    """The saved values whose path and type match `types` (path -> IEC type); the rest is reported.
+    A file saved by another program is reported and ignored as a whole."""
     result = RetainLoad()
     if not path.exists():
         return result
@@ -57,6 +58,12 @@ def load(path: Path, types: dict[str, str]) -> RetainLoad:
     except (OSError, ValueError, AttributeError) as exc:
         result.problems.append(
             f"retain file {path} is unreadable or corrupt ({exc}); starting from initial values"
+        )
+        return result
+    if body.get("program") != program:
+        result.problems.append(
+            f"retain file {path} was saved by program {body.get('program')!r}, not {program!r}; "
+            "starting from initial values"
         )
         return result
     for name, entry in entries.items():

@@ -358,6 +358,8 @@ class Runtime:
     def _swap(self, loaded: programs.Loaded) -> None:
         """Make `loaded` the running program (caller holds the scan lock)."""
         self._loaded = loaded
+        if self._retain_writer is not None:  # saves name the program they are from
+            self._retain_writer.program = loaded.instance.name
         self._install_tasks(loaded)
         self._status_tags = self._build_status_tags()
         self._variables_cache = None
@@ -753,7 +755,7 @@ class Runtime:
     def _restore_file(self) -> None:
         if self.project.retain.file is None:
             return
-        result = retain_store.load(self.project.retain.file, self._retain_types())
+        result = retain_store.load(self.project.retain.file, self._loaded.instance.name, self._retain_types())
         self._restore({k: (None, v) for k, v in result.values.items()})
         if result.problems:
             for problem in result.problems:

@@ -66,6 +66,26 @@ def test_a_retain_entry_whose_type_changed_is_reset(project, tmp_path):
     rt.close()
 
 
+def test_a_retain_file_of_another_program_is_reported_and_ignored(project, tmp_path):
+    p = project(SOURCE, BODY)
+    entries = {"TOTAL": {"type": "DINT", "value": 500}}
+    (tmp_path / "retain.json").write_text(json.dumps({"format": 1, "program": "MIXER", "variables": entries}))
+    rt = run(p, 0.01)
+    assert rt.read("total") == 1  # the same name and type, but another program's value
+    assert any("saved by program 'MIXER', not 'MAIN'" in w for w in rt.warnings)
+    rt.close()
+
+
+def test_the_retain_file_names_the_program_that_ran_when_it_was_saved(project, tmp_path):
+    p = project(SOURCE, BODY)
+    rt = run(p, 0.1)
+    path = next(iter(rt.sources()))
+    assert rt.deploy({path: SOURCE.replace("PROGRAM MAIN", "PROGRAM COUNTER")}).ok
+    rt.run_for(0.1)
+    rt.close()
+    assert json.loads((tmp_path / "retain.json").read_text())["program"] == "COUNTER"
+
+
 def test_retain_survives_kill_9_of_a_real_time_runtime(project, tmp_path):
     path = write_project(tmp_path, SOURCE, BODY, port=1)  # the device is unreachable: it keeps running
     proc = subprocess.Popen(
