@@ -77,7 +77,9 @@ def instantiate(
 
 
 def transfer(old: Instance, new: Instance) -> tuple[list[str], list[str]]:
-    """Copy matching state from `old` into `new`; returns (kept, reset) top-level paths."""
+    """Copy matching state from `old` into `new`; returns (kept, reset): top-level paths kept, and
+    the paths reset, members of kept instances and structures included ("ACC.TOTAL"; "A[*].B"
+    for a member of every element of an array)."""
     kept: list[str] = []
     reset: list[str] = []
     old_roots = _containers(old)
@@ -85,12 +87,14 @@ def transfer(old: Instance, new: Instance) -> tuple[list[str], list[str]]:
         _, old_obj, old_members = old_roots.get(key, ("", None, {}))
         for name, t in new_members.items():
             ot = old_members.get(name)
+            path = f"{prefix}{name}"
             if old_obj is not None and ot is not None and str(ot) == str(t):
-                setattr(new_obj, name, _moved(getattr(old_obj, name), getattr(new_obj, name), ot, t))
-                kept.append(f"{prefix}{name}")
+                moved = _moved(getattr(old_obj, name), getattr(new_obj, name), ot, t, path, reset)
+                setattr(new_obj, name, moved)
+                kept.append(path)
             else:
-                reset.append(f"{prefix}{name}")
-    return kept, reset
+                reset.append(path)
+    return kept, list(dict.fromkeys(reset))
 
 
 def _containers(instance: Instance) -> dict[str, tuple[str, Any, dict[str, Type]]]:
@@ -109,19 +113,27 @@ def _containers(instance: Instance) -> dict[str, tuple[str, Any, dict[str, Type]
     return out
 
 
-def _moved(old: Any, new: Any, old_t: Type, t: Type) -> Any:
-    """The value to keep: the old one, rebuilt where the new program's classes differ."""
+def _moved(old: Any, new: Any, old_t: Type, t: Type, path: str, reset: list[str]) -> Any:
+    """The value to keep: the old one, rebuilt where the new program's classes differ; the members
+    that no longer match are left at their initial values and their paths added to `reset`."""
     if isinstance(t, FbT) and t.cls is not None:
         return old
     if isinstance(t, FbT | StructT):
         old_m, new_m = _members(old_t), _members(t)
         for name, mt in new_m.items():
+            member = f"{path}.{name}"
             if name in old_m and str(old_m[name]) == str(mt):
-                setattr(new, name, _moved(getattr(old, name), getattr(new, name), old_m[name], mt))
+                moved = _moved(getattr(old, name), getattr(new, name), old_m[name], mt, member, reset)
+                setattr(new, name, moved)
+            else:
+                reset.append(member)
         return new
     if isinstance(t, ArrayT):
         if isinstance(t.element, FbT | StructT | ArrayT):
-            return [_moved(o, n, old_t.element, t.element) for o, n in zip(old, new, strict=True)]
+            element = f"{path}[*]"
+            return [
+                _moved(o, n, old_t.element, t.element, element, reset) for o, n in zip(old, new, strict=True)
+            ]
         return list(old)
     return old
 

@@ -61,6 +61,19 @@ def test_deploy_keeps_matching_state_including_function_block_instances(rt):
     assert events[-1]["event"] == "deploy" and events[-1]["ok"]
 
 
+def test_a_member_whose_type_changed_inside_a_kept_instance_is_reported_as_reset(rt):
+    path = next(iter(rt.sources()))
+    rt.run_for(0.1)
+    assert rt.read("acc.total") == 20
+    v3 = V1.replace("VAR total : DINT; END_VAR", "VAR total : LINT; count : INT; END_VAR")
+    v3 = v3.replace("total := total + step;", "total := total + step;\ncount := count + 1;")
+    report = rt.deploy({path: v3})
+    assert report.ok and "ACC" in report.kept
+    assert set(report.reset) == {"ACC.TOTAL", "ACC.COUNT"}
+    rt.step()
+    assert rt.read("acc.total") == 2 and rt.read("acc.count") == 1  # started over, as reported
+
+
 def test_a_program_with_errors_is_not_deployed_and_the_errors_are_located(rt):
     path = next(iter(rt.sources()))
     rt.run_for(0.1)
