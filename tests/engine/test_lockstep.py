@@ -127,6 +127,19 @@ def test_a_run_time_fault_stops_the_plc_safely_until_restart(bench):
     assert rt.read("n") == 5 and b.plant.io.read_value("motor_command") == 1000
 
 
+def test_a_fault_writes_the_safe_value_the_project_declares_for_an_output(bench):
+    b = bench(body='[safe_outputs]\n"%QW0" = -100\n')
+    rt = b.runtime
+    rt.start()
+    rt.run_for(0.05)
+    assert b.plant.io.read_value("motor_command") == 1000
+    rt.write("divisor", 0)
+    rt.run_for(0.05)
+    assert rt.state is State.FAULT and b.plant.io.read_value("motor_command") == -100
+    rt.run_for(0.1)  # FAULT keeps them: the I/O scan goes on with the safe values
+    assert b.plant.io.read_value("motor_command") == -100
+
+
 def test_a_runaway_loop_ends_in_fault_with_the_motor_at_zero(bench):
     b = bench()
     rt = b.runtime
