@@ -94,3 +94,20 @@ def test_stop_and_start_in_real_time(realtime):
     assert rt.read("n") == n and rt.read("%QW0") == 0 and rt.state is State.STOP
     rt.start()
     assert wait_for(lambda: rt.read("n") > n + 3)
+
+
+def test_timers_run_on_the_monotonic_clock_in_real_time(realtime):
+    """A TON started at the first scan is done 300 ms of real time later, within a scan or two
+    (its ET is the scan clock's: the time of the scan's wake-up)."""
+    rt = realtime(
+        "PROGRAM MAIN VAR t : TON; done_at : TIME; END_VAR\n"
+        "t(IN := TRUE, PT := T#300ms);\n"
+        "IF t.Q AND done_at = T#0s THEN done_at := t.ET; END_IF;\n"
+        "END_PROGRAM\n"
+    )
+    rt.start()
+    started = time.monotonic()
+    assert wait_for(lambda: rt.read("t.Q"), timeout=3.0)
+    elapsed = time.monotonic() - started
+    assert 0.29 <= elapsed < 0.6, f"TON T#300ms was done after {elapsed * 1000:.0f} ms of real time"
+    assert rt.read("done_at") == 300_000  # ET stops at PT
