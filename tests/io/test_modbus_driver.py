@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import signal
 import struct
 import subprocess
 import sys
@@ -147,6 +148,24 @@ def test_comm_loss_zeroes_the_inputs_and_recovery_reconnects(plant, runtime):
     assert rt.read("_DEV.PLANT.RECONNECTS") >= 1
     assert wait_for(lambda: plant_volts(port)[0] == 1000)  # outputs written again after the reconnect
     assert [e["ok"] for e in events if e["event"] == "device"][-2:] == [False, True]
+
+
+def test_a_device_that_stops_answering_times_out_into_comm_loss_and_recovers(plant, runtime):
+    """A frozen device (SIGSTOP: its connection stays open, nothing answers) is comm loss once its
+    timeout passes, with the inputs zeroed, and is used again once it answers (SIGCONT)."""
+    port = plant()
+    rt = runtime(port, timeout=0.3)
+    rt.start()
+    assert wait_for(lambda: rt.read("_DEV.PLANT.OK") and rt.read("rod") > 0)
+    proc = plant.procs[0]
+    proc.send_signal(signal.SIGSTOP)
+    try:
+        assert wait_for(lambda: not rt.read("_DEV.PLANT.OK"), timeout=3)
+        assert rt.read("cart") == 0 and rt.read("rod") == 0 and rt.state is State.RUN
+        assert "no response" in rt.devices()["plant"]["last_error"].lower()  # timed out, not refused
+    finally:
+        proc.send_signal(signal.SIGCONT)
+    assert wait_for(lambda: rt.read("_DEV.PLANT.OK") and rt.read("rod") > 0, timeout=8)
 
 
 def test_an_exchange_process_that_dies_is_comm_loss_not_stale_inputs(plant, runtime):
