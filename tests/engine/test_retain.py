@@ -47,6 +47,22 @@ def test_retain_values_come_back_after_a_restart_of_the_process(project, tmp_pat
     rt.close()
 
 
+def test_stop_saves_the_retain_values(project, tmp_path):
+    p = project(SOURCE, BODY.replace("period_s = 0.1", "period_s = 3600"))
+    rt = run(p, 0.2)
+    rt.stop()
+    path = tmp_path / "retain.json"
+
+    def saved_total() -> int | None:
+        return json.loads(path.read_text())["variables"]["TOTAL"]["value"] if path.exists() else None
+
+    deadline = time.monotonic() + 5
+    while saved_total() != 20:  # the first scan's periodic save had 1; STOP's is written in the background
+        assert time.monotonic() < deadline, f"STOP did not save the retain values (file: {saved_total()})"
+        time.sleep(0.02)
+    rt.close()
+
+
 def test_a_corrupt_retain_file_is_reported_and_ignored(project, tmp_path):
     p = project(SOURCE, BODY)
     (tmp_path / "retain.json").write_text('{"format": 1, "variables": {"TOTAL": ')
