@@ -79,25 +79,28 @@ def load(path: Path, program: str, types: dict[str, str]) -> RetainLoad:
     return result
 
 
+# What a save writes: the program's name and its {path: (type, value)}.
+Snapshot = tuple[str, dict[str, tuple[str, Any]]]
+
+
 class RetainWriter:
     """Saves snapshots on a background thread so the scan thread never waits for the disk."""
 
-    def __init__(self, path: Path, program: str) -> None:
+    def __init__(self, path: Path) -> None:
         self.path = path
-        self.program = program
         self.error = ""
-        self._pending: dict[str, tuple[str, Any]] | None = None
+        self._pending: Snapshot | None = None
         self._cond = threading.Condition()
         self._closed = False
         self._thread = threading.Thread(target=self._run, name="plc-retain", daemon=True)
         self._thread.start()
 
-    def submit(self, values: dict[str, tuple[str, Any]]) -> None:
+    def submit(self, snapshot: Snapshot) -> None:
         with self._cond:
-            self._pending = values
+            self._pending = snapshot
             self._cond.notify()
 
-    def close(self, final: dict[str, tuple[str, Any]] | None = None) -> None:
+    def close(self, final: Snapshot | None = None) -> None:
         """Write `final` (or what is pending) synchronously and stop the thread."""
         with self._cond:
             self._closed = True
@@ -111,16 +114,16 @@ class RetainWriter:
             with self._cond:
                 while self._pending is None and not self._closed:
                     self._cond.wait()
-                values, self._pending = self._pending, None
+                snapshot, self._pending = self._pending, None
                 closed = self._closed
-            if values is not None:
-                self._write(values)
+            if snapshot is not None:
+                self._write(snapshot)
             if closed:
                 return
 
-    def _write(self, values: dict[str, tuple[str, Any]]) -> None:
+    def _write(self, snapshot: Snapshot) -> None:
         try:
-            save(self.path, self.program, values)
+            save(self.path, *snapshot)
             self.error = ""
         except OSError as exc:
             self.error = f"retain file {self.path} cannot be written: {exc.strerror or exc}"

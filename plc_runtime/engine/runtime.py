@@ -210,7 +210,7 @@ class Runtime:
         if self._watchdog is not None:
             self._watchdog.close()
         if self._retain_writer is not None:
-            self._retain_writer.close(self._retain_values())
+            self._retain_writer.close(self._retain_snapshot())
 
     def open(self) -> None:
         """Connect the drivers, restore RETAIN and start the scan thread, in STOP (start() does it too)."""
@@ -224,8 +224,7 @@ class Runtime:
         )
         self._watchdog = ScanWatchdog(self._watchdog_poll_s(), min(priority, 99))
         if self.project.retain.file is not None:
-            program = self._loaded.instance.name
-            self._retain_writer = retain_store.RetainWriter(self.project.retain.file, program)
+            self._retain_writer = retain_store.RetainWriter(self.project.retain.file)
         self._restore_file()
         for driver in self._drivers:
             driver.start()
@@ -358,8 +357,6 @@ class Runtime:
     def _swap(self, loaded: programs.Loaded) -> None:
         """Make `loaded` the running program (caller holds the scan lock)."""
         self._loaded = loaded
-        if self._retain_writer is not None:  # saves name the program they are from
-            self._retain_writer.program = loaded.instance.name
         self._install_tasks(loaded)
         self._status_tags = self._build_status_tags()
         self._variables_cache = None
@@ -745,10 +742,14 @@ class Runtime:
         instance = self._loaded.instance
         return {path: (t, instance.read(path)) for path, t in self._retain_types().items()}
 
+    def _retain_snapshot(self) -> retain_store.Snapshot:
+        """What a save writes: named after the program running now (a deploy may have renamed it)."""
+        return self._loaded.instance.name, self._retain_values()
+
     def _save_retain(self) -> None:
         if self._retain_writer is None:
             return
-        self._retain_writer.submit(self._retain_values())
+        self._retain_writer.submit(self._retain_snapshot())
         if self._retain_writer.error:
             self._note(self._retain_writer.error)
 
