@@ -38,9 +38,9 @@ def test_add_user_from_the_environment_without_a_terminal(tmp_path, run_plclab):
     assert none.returncode == 2 and "PLCLAB_HMI_PASSWORD" in none.stderr
 
 
-def test_first_start_without_a_terminal_prints_a_one_time_admin_password(tmp_path):
-    port = free_port()
-    argv = [
+def hmi_argv(port: int) -> list[str]:
+    """`plclab hmi` on `port`, polling a PLC that is not there (the test is about the first user)."""
+    return [
         sys.executable,
         "-m",
         "plc_runtime.cli",
@@ -52,8 +52,25 @@ def test_first_start_without_a_terminal_prints_a_one_time_admin_password(tmp_pat
         "--port",
         str(port),
     ]
+
+
+def login(port: int, password: str, proc: subprocess.Popen, timeout: float = 20.0) -> httpx.Response:
+    """POST /auth/login as admin, once the HMI listens."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return httpx.post(
+                f"http://127.0.0.1:{port}/auth/login", json={"username": "admin", "password": password}
+            )
+        except httpx.ConnectError:
+            assert time.monotonic() < deadline and proc.poll() is None
+            time.sleep(0.1)
+
+
+def test_first_start_without_a_terminal_prints_a_one_time_admin_password(tmp_path):
+    port = free_port()
     proc = subprocess.Popen(
-        argv,
+        hmi_argv(port),
         cwd=REPO,
         env=hmi_env(tmp_path),
         stdin=subprocess.DEVNULL,
@@ -65,17 +82,7 @@ def test_first_start_without_a_terminal_prints_a_one_time_admin_password(tmp_pat
         line = proc.stdout.readline()
         match = re.fullmatch(r"plclab hmi: first start: log in as admin with password (\S+) .*\n", line)
         assert match, line
-        deadline = time.monotonic() + 20
-        while True:
-            try:
-                response = httpx.post(
-                    f"http://127.0.0.1:{port}/auth/login",
-                    json={"username": "admin", "password": match.group(1)},
-                )
-                break
-            except httpx.ConnectError:
-                assert time.monotonic() < deadline and proc.poll() is None
-                time.sleep(0.1)
+        response = login(port, match.group(1), proc)
         assert response.status_code == 200 and response.json()["role"] == "admin"
         assert httpx.get(f"http://127.0.0.1:{port}/").status_code == 200
     finally:
@@ -101,18 +108,11 @@ class Terminal:
         os.write(self.fd, line.encode() + b"\n")
 
 
-def login(port: int, password: str) -> int:
-    return httpx.post(
-        f"http://127.0.0.1:{port}/auth/login", json={"username": "admin", "password": password}
-    ).status_code
-
-
 def test_first_start_on_a_terminal_asks_for_the_admin_password(tmp_path):
     port = free_port()
-    argv = [sys.executable, "-m", "plc_runtime.cli", "hmi", "--plc", "127.0.0.1:1", "--api", ""]
     master, slave = os.openpty()
     proc = subprocess.Popen(
-        [*argv, "--port", str(port)],
+        hmi_argv(port),
         cwd=REPO,
         env=hmi_env(tmp_path),
         stdin=slave,
@@ -133,15 +133,8 @@ def test_first_start_on_a_terminal_asks_for_the_admin_password(tmp_path):
             term.wait_for("again: ")
             term.type(password)
             term.wait_for(answer)
-        deadline = time.monotonic() + 20
-        while True:
-            try:
-                assert login(port, "a-good-password") == 200
-                break
-            except httpx.ConnectError:
-                assert time.monotonic() < deadline and proc.poll() is None
-                time.sleep(0.1)
-        assert login(port, "short") == 401
+        assert login(port, "a-good-password", proc).status_code == 200
+        assert login(port, "short", proc).status_code == 401
     finally:
         proc.terminate()
         proc.wait(10)
