@@ -159,10 +159,15 @@ def test_overview_tags_and_trend_show_live_values(bench: Bench, login) -> None:
     write_int(bench, "PENDULUM.SETPOINTMODE", 0)
 
 
-def trend_csv(page) -> list[dict[str, str]]:
+def download_csv(page, button: str) -> list[dict[str, str]]:
+    """The rows of the CSV file that clicking `button` downloads."""
     with page.expect_download() as download:
-        page.click("#trend-csv")
+        page.click(button)
     return list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+
+
+def trend_csv(page) -> list[dict[str, str]]:
+    return download_csv(page, "#trend-csv")
 
 
 def test_trend_windows_pause_zoom_cursor_and_history(bench: Bench, login) -> None:
@@ -323,9 +328,7 @@ def test_hard_push_drops_the_rod_and_the_operator_acknowledges(bench: Bench, log
     acked = [a for a in alarms if a["name"] == "ROD_FELL" and a["event"] == "acked"]
     assert acked and acked[-1]["user"] == "operator"
     shot(page, "alarms")
-    with page.expect_download() as download:
-        page.click("#alarm-history-csv")
-    rows = list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+    rows = download_csv(page, "#alarm-history-csv")
     assert ("ROD_FELL", "acked", "operator") in [(r["name"], r["event"], r["user"]) for r in rows]
 
     # the instructor stands the rod up again and the operator restarts the loop
