@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from hmi_web.alarms import SCHEMA, Alarms, builtin_points, points_from
+from hmi_web.alarms import Alarms, builtin_points, points_from
 from hmi_web.config import AlarmDef
 from hmi_web.store import open_db
 from hmi_web.tagdb import Quality, TagDB, TagDef
@@ -39,7 +39,7 @@ def active(alarms: Alarms) -> set[str]:
 def test_lo_and_lolo_wait_their_on_delay_and_clear_past_the_deadband(tmp_path: Path) -> None:
     tags = tagdb(("plc", "LEVEL", "REAL"))
     defn = AlarmDef("LEVEL", "LEVEL", lo=2.0, lolo=1.0, deadband=0.5, on_delay_ms=200)
-    alarms = Alarms(open_db(tmp_path / "a.sqlite", SCHEMA), points_from((defn,)))
+    alarms = Alarms(open_db(tmp_path / "a.sqlite", ""), points_from((defn,)))
 
     def at(t: int, value: float) -> set[str]:
         put(tags, "LEVEL", value)
@@ -84,7 +84,7 @@ def test_builtin_alarms_of_the_rig_and_the_plc(tmp_path: Path, name: str, tag: s
         ("rig", "RIG.END_STOP_POS", "BOOL"),
         ("rig", "RIG.ROD_FELL", "BOOL"),
     )
-    alarms = Alarms(open_db(tmp_path / "a.sqlite", SCHEMA), builtin_points(plant=True))
+    alarms = Alarms(open_db(tmp_path / "a.sqlite", ""), builtin_points(plant=True))
     links = {"plc": True, "rig": True}
     put(tags, "_PLC.STATE", list(State).index(State.RUN))
     for other in ("RIG.END_STOP_NEG", "RIG.END_STOP_POS", "RIG.ROD_FELL"):
