@@ -107,6 +107,12 @@ class Project:
     api: Endpoint = Endpoint(port=8000)
     watch: bool = True
     sim: Sim = Sim()
+    state_dir: Path | None = None  # None: `<project stem>.state` beside the project file
+
+    @property
+    def state(self) -> Path:
+        """The runtime's own files (API token, last deploy): `state_dir`, else `<stem>.state/`."""
+        return self.state_dir or self.path.parent / f"{self.path.stem}.state"
 
     def device(self, name: str) -> Device:
         for d in self.devices:
@@ -192,7 +198,7 @@ class _Reader:
             data,
             "",
             ("name", "programs", "run", "task", "tasks", "io_task", "retain", "safe_outputs", "devices",
-             "tags", "api", "watch", "sim"),
+             "tags", "api", "watch", "sim", "state_dir"),
         )  # fmt: skip
         programs = self.get(top, "programs", "", list)
         if not programs or not all(isinstance(p, str) for p in programs):
@@ -234,6 +240,7 @@ class _Reader:
             api=self.endpoint(top.get("api", {}), "api", 8000),
             watch=self.get(top, "watch", "", bool, True),
             sim=self.sim(top.get("sim", {}), names),
+            state_dir=self.base / state if (state := self.get(top, "state_dir", "", str)) else None,
         )
         return project
 

@@ -80,3 +80,10 @@ def test_the_documented_example_is_a_valid_project(tmp_path):
     p = load_project(tmp_path / "doc.toml")
     assert p.run == "BENCH" and p.io_task == "CONTROL" and p.tasks["CONTROL"].watchdog_ms == 40
     assert p.safe_outputs == {"%QW3": 5000} and p.sim.plant == {"initial": {"theta0_deg": 2.0}}
+
+
+def test_state_dir_defaults_beside_the_project_and_can_be_moved(tmp_path):
+    p = load_project(write_project(tmp_path, "", port=None))
+    assert p.state == p.path.parent / f"{p.path.stem}.state"
+    moved = load_project(write_project(tmp_path, "", 'state_dir = "var/plc"', port=None))
+    assert moved.state == tmp_path / "var" / "plc"
