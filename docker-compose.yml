@@ -1,4 +1,6 @@
 # plant + runtime + hmi, one image, wired by service name; ports published on 127.0.0.1 only.
+# The runtime's state directory (its API token) is a volume the HMI reads the token from; the
+# runtime's host name is the one the HMI calls it by, so its API answers to that Host header.
 services:
   plant:
     build: .
@@ -18,6 +20,9 @@ services:
       - plant=plant:5020
       - --host
       - 0.0.0.0
+    hostname: runtime
+    volumes:
+      - runtime-state:/app/ladder_programs/silva2013.state
     depends_on: [plant]
     ports:
       - "127.0.0.1:5502:5502"
@@ -32,12 +37,19 @@ services:
       - runtime:5502
       - --api
       - http://runtime:8000
+      - --api-token-file
+      - /run/plclab/runtime-state/api.token
       - --plant
       - plant:5020
       - --host
       - 0.0.0.0
       - --port
       - "8080"
+    volumes:
+      - runtime-state:/run/plclab/runtime-state:ro
     depends_on: [runtime]
     ports:
       - "127.0.0.1:8080:8080"
+
+volumes:
+  runtime-state:

@@ -42,6 +42,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="URL",
         help="engineering API ('' for a PLC without one)",
     )
+    parser.add_argument(
+        "--api-token-file",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="the runtime's API token (its state directory's api.token; $PLCLAB_API_TOKEN overrides it)",
+    )
     parser.add_argument("--plant", default=None, metavar="HOST:PORT", help="the rig's I/O module")
     parser.add_argument(
         "--tags",
@@ -113,7 +120,7 @@ def serve(args: argparse.Namespace, config, plc: Endpoint, plant: Endpoint | Non
     from hmi_web.app import create_app
     from hmi_web.service import Hmi, Settings
 
-    settings = Settings(plc, args.api or None, plant, args.tags, config, data)
+    settings = Settings(plc, args.api or None, plant, args.tags, config, data, args.api_token_file)
     app = create_app(Hmi(settings))
     print(
         f"plclab hmi: http://{args.host}:{args.port}/ (PLC {plc}, API {args.api or 'none'}, "

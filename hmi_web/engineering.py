@@ -2,13 +2,16 @@
 
 The API's bodies and status codes are passed through as they are (its errors are already one
 sentence in `detail`, a refused deploy keeps its path:line:col diagnostics); a runtime that does
-not answer becomes one sentence naming its address.
+not answer becomes one sentence naming its address. Every request carries the runtime's API token:
+PLCLAB_API_TOKEN, else the first line of the token file (`plclab hmi --api-token-file`), read at
+each request so that a runtime that makes its token after the HMI started is still reached.
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
@@ -51,17 +54,31 @@ class Reply:
 
 
 class EngineeringClient:
-    """The runtime's engineering API over HTTP (token from PLCLAB_API_TOKEN when it needs one)."""
+    """The runtime's engineering API over HTTP, with its token (PLCLAB_API_TOKEN, else `token_file`)."""
 
-    def __init__(self, base_url: str, timeout_s: float = 10.0) -> None:
+    def __init__(self, base_url: str, token_file: Path | None = None, timeout_s: float = 10.0) -> None:
         self.base_url = base_url.rstrip("/")
-        token = os.environ.get(TOKEN_ENV)
-        headers = {"Authorization": f"Bearer {token}"} if token else {}
-        self.http = httpx.AsyncClient(base_url=self.base_url, timeout=timeout_s, headers=headers)
+        self.token_file = token_file
+        self.http = httpx.AsyncClient(base_url=self.base_url, timeout=timeout_s)
+
+    def token(self) -> str | None:
+        """The token to send; None when there is none (the API then refuses changes with 401)."""
+        if os.environ.get(TOKEN_ENV):
+            return os.environ[TOKEN_ENV]
+        if self.token_file is None:
+            return None
+        try:
+            lines = self.token_file.read_text(encoding="utf-8").split()
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = getattr(exc, "strerror", None) or exc
+            raise UpstreamError(f"the API token file {self.token_file} cannot be read ({reason})") from None
+        return lines[0] if lines else None
 
     async def call(self, method: str, path: str, body: Any = None) -> Reply:
+        token = self.token()
+        headers = {"Authorization": f"Bearer {token}"} if token else {}
         try:
-            response = await self.http.request(method, path, json=body)
+            response = await self.http.request(method, path, json=body, headers=headers)
         except httpx.HTTPError as exc:
             raise UpstreamError(
                 f"the engineering API at {self.base_url} does not answer ({type(exc).__name__})"

@@ -44,6 +44,7 @@ class Settings:
     tags_file: Path | None
     config: Config
     data: Path
+    api_token_file: Path | None = None  # the runtime's API token (PLCLAB_API_TOKEN overrides it)
 
 
 @dataclass(eq=False)
@@ -79,7 +80,7 @@ class Hmi:
         self.audit = Audit(store)
         self.historian = Historian(settings.data / "history.sqlite", config.retention_h, config.memory_s)
         self.alarms = Alarms(store, builtin_points(settings.plant is not None) + points_from(config.alarms))
-        self.engineering = EngineeringClient(settings.api) if settings.api else None
+        self.engineering = EngineeringClient(settings.api, settings.api_token_file) if settings.api else None
         self.api_link = LinkLog(log, f"the engineering API at {settings.api} answers again")
         self.subscribers: set[Subscriber] = set()
         self.plc_poller = DevicePoller(

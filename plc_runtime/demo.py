@@ -13,6 +13,9 @@ import sys
 import time
 from dataclasses import dataclass, replace
 
+from plc_runtime.project import ProjectError, load_project
+from plc_runtime.statedir import API_TOKEN
+
 HOST = "127.0.0.1"
 PLANT_PORT = 5020
 TAG_SERVER_PORT = 5502
@@ -65,8 +68,20 @@ SERVICES: tuple[Service, ...] = (
 
 
 def services(project: str = DEFAULT_PROJECT) -> tuple[Service, ...]:
-    """SERVICES with the runtime running `project` instead of the default one."""
-    return tuple(replace(s, argv=("--project", project)) if s.name == "runtime" else s for s in SERVICES)
+    """SERVICES with the runtime running `project`, and the HMI reading that runtime's API token.
+
+    The runtime writes its token file before its API port answers, and the HMI starts after that
+    port answers, so the file is there. Raises ProjectError for a project file that does not load.
+    """
+    token = load_project(project).state / API_TOKEN
+    chosen = []
+    for s in SERVICES:
+        if s.name == "runtime":
+            s = replace(s, argv=("--project", project))
+        elif s.name == "hmi":
+            s = replace(s, argv=(*s.argv, "--api-token-file", str(token)))
+        chosen.append(s)
+    return tuple(chosen)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -123,7 +138,11 @@ def stop_all(procs: dict[str, subprocess.Popen]) -> None:
 def run(args: argparse.Namespace) -> int:
     procs: dict[str, subprocess.Popen] = {}
     try:
-        chosen = services(args.project)
+        try:
+            chosen = services(args.project)
+        except ProjectError as err:
+            print(f"plclab demo: {err}")
+            return 2
         for service in chosen:  # else wait_for_port would take whatever listens there for the service
             if port_answers(service.port):
                 print(f"plclab demo: port {service.port} is already in use; stop what listens there first")

@@ -109,6 +109,7 @@ class VarEntry:
     constant: bool
     retain: bool
     location: Location | None
+    symbol: str | None = None  # {attribute 'symbol'} of its declaration or an enclosing one
 
     @property
     def access(self) -> str:
@@ -355,25 +356,31 @@ def _members(t: Type | None) -> dict[str, Type]:
     return {}
 
 
-def _entries(path: str, t: Type, var: Var, section: str) -> Iterator[VarEntry]:
+def _entries(path: str, t: Type, var: Var, section: str, symbol: str | None = None) -> Iterator[VarEntry]:
+    """The leaves of `var` under `path`; `symbol` is the nearest symbol attribute (a member's own, or
+    the one on the declaration of the instance that holds it)."""
+    symbol = symbol or var.symbol
     if isinstance(t, ArrayT):
-        yield from _array_entries(path, t, t.dims, [], var, section)
+        yield from _array_entries(path, t, t.dims, [], var, section, symbol)
     elif isinstance(t, StructT | FbT):
+        own = t.symbols if isinstance(t, FbT) else {}
         for name, ft in _members(t).items():
-            yield from _entries(f"{path}.{name}", ft, var, section)
+            yield from _entries(f"{path}.{name}", ft, var, section, own.get(name, symbol))
     else:
-        yield VarEntry(path, str(t), section, var.constant, var.retain, var.location)
+        yield VarEntry(path, str(t), section, var.constant, var.retain, var.location, symbol)
 
 
 def _array_entries(
-    path: str, t: ArrayT, dims, prefix: list[int], var: Var, section: str
+    path: str, t: ArrayT, dims, prefix: list[int], var: Var, section: str, symbol: str | None
 ) -> Iterator[VarEntry]:
     (lo, hi), rest = dims[0], dims[1:]
     for i in range(lo, hi + 1):
         if rest:
-            yield from _array_entries(path, t, rest, [*prefix, i], var, section)
+            yield from _array_entries(path, t, rest, [*prefix, i], var, section, symbol)
         else:
-            yield from _entries(f"{path}[{', '.join(map(str, [*prefix, i]))}]", t.element, var, section)
+            yield from _entries(
+                f"{path}[{', '.join(map(str, [*prefix, i]))}]", t.element, var, section, symbol
+            )
 
 
 def to_python(value: Any, t: Type, time_text: bool = False) -> Any:

@@ -23,6 +23,10 @@ WRITABLE_TABLES = ("coils", "holding_registers")
 WORD_ORDERS = ("high_first", "low_first")
 # Registers per element of a located size on a register table.
 REGISTERS_PER = {"W": 1, "D": 2, "L": 4}
+# A [tags] writable pattern: a variable path with * and ? (docs/tag-server.md); an [api] hosts entry:
+# a host name or address, optionally with a port.
+_WRITABLE = re.compile(r"[A-Za-z_*?][A-Za-z0-9_.*?\[\], ]*")
+_HOST = re.compile(r"(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\])(?::\d{1,5})?")
 
 
 class ProjectError(ValueError):
@@ -75,8 +79,12 @@ class Retain:
 class Endpoint:
     host: str = "127.0.0.1"
     port: int = 0
-    word_order: str = "high_first"  # the tag server's only, as publish_ms
+    word_order: str = "high_first"  # the tag server's only, as publish_ms and writable
     publish_ms: float = 10.0  # the tag server's values are refreshed at most this often (0: every scan)
+    writable: tuple[str, ...] = ()  # patterns of the non-located variables a Modbus client may write
+    hosts: tuple[str, ...] = ()  # the API's only, as below: Host names it answers to beyond its address
+    max_connections: int = 64  # connections and requests served at once; more are answered 503
+    idle_timeout_s: float = 5.0  # an idle keep-alive connection is closed after this long
 
 
 @dataclass(frozen=True)
@@ -263,8 +271,10 @@ class _Reader:
         return out
 
     def endpoint(self, data: Any, where: str, port: int, word_order: bool = False) -> Endpoint:
-        """[tags] (word_order=True: also word_order and publish_ms) or [api]."""
-        keys = ("host", "port", "word_order", "publish_ms") if word_order else ("host", "port")
+        """[tags] (word_order=True: also word_order, publish_ms, writable) or [api] (its limits, hosts)."""
+        tags = ("word_order", "publish_ms", "writable")
+        api = ("hosts", "max_connections", "idle_timeout_s")
+        keys = ("host", "port", *(tags if word_order else api))
         data = self.table(data, where, keys)
         order = self.get(data, "word_order", where, str, "high_first")
         if order not in WORD_ORDERS:
@@ -274,12 +284,29 @@ class _Reader:
             raise self.fail(
                 f"{where}.publish_ms", f"is 0 (every scan) or a period up to 1000 ms, got {publish}"
             )
+        connections = self.get(data, "max_connections", where, int, 64)
+        if not 1 <= connections <= 10000:
+            raise self.fail(f"{where}.max_connections", f"is 1..10000, got {connections}")
         return Endpoint(
             self.get(data, "host", where, str, "127.0.0.1"),
             self.port(data, "port", where, port),
             order,
             publish,
+            self.names(
+                data, "writable", where, _WRITABLE, 'a variable path with * and ?, e.g. "pendulum.K?"'
+            ),
+            self.names(data, "hosts", where, _HOST, 'a host name or address, e.g. "plc.example.org:8000"'),
+            connections,
+            self.positive(data, "idle_timeout_s", where, 5.0),
         )
+
+    def names(self, data: dict, key: str, where: str, shape: re.Pattern, what: str) -> tuple[str, ...]:
+        """A list of strings each of `shape` ([tags] writable patterns, [api] hosts)."""
+        values = self.get(data, key, where, list, [])
+        for k, value in enumerate(values):
+            if not isinstance(value, str) or not shape.fullmatch(value):
+                raise self.fail(f"{where}.{key}[{k}]", f"expected {what}, got {value!r}")
+        return tuple(values)
 
     def location(self, text: str, where: str) -> Location:
         try:

@@ -201,9 +201,9 @@ def _print_event(event: dict) -> None:
 def start_tag_server(runtime: Runtime, project: Project) -> Closer:
     """The Modbus TCP tag server (docs/tag-server.md), published once per I/O-task scan."""
     from plc_runtime.server.modbus_tags import TagServer
-    from plc_runtime.server.tagmap import TagSettings, WordOrder
+    from plc_runtime.server.tagmap import TagSettings
 
-    settings = TagSettings(WordOrder(project.tags.word_order))
+    settings = TagSettings.of(project.tags)
     server = TagServer(settings, frozen_s=FROZEN_S, publish_s=project.tags.publish_ms / 1000)
     host, port = server.start(project.tags.host, project.tags.port)
     runtime.attach(server)
@@ -212,7 +212,8 @@ def start_tag_server(runtime: Runtime, project: Project) -> Closer:
 
 
 def start_api(runtime: Runtime, project: Project) -> Closer:
-    """The engineering API (docs/engineering-api.md); it prints its own address."""
+    """The engineering API (docs/engineering-api.md) with the project's token, made before the port
+    answers (so whoever waits for the port finds the token file); it prints its own address."""
     from plc_runtime.server import api
 
-    return api.serve(runtime, project.api.host, project.api.port)
+    return api.serve(runtime, api.load_token(project.state))

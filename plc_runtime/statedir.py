@@ -15,6 +15,7 @@ from pathlib import Path
 
 DIR_MODE = 0o700
 FILE_MODE = 0o600
+API_TOKEN = "api.token"  # the engineering API's bearer token, made at the runtime's first start
 
 
 class StateDirError(OSError):

@@ -14,7 +14,7 @@ from pathlib import Path
 from plc_runtime.io.setup import realtime
 from plc_runtime.lang.diagnostics import CompileError
 from plc_runtime.project import ProjectError, load_project
-from plc_runtime.server.tagmap import TagMapError, TagSettings, WordOrder, tag_map, to_csv, to_json
+from plc_runtime.server.tagmap import TagMapError, TagSettings, tag_map, to_csv, to_json
 
 FORMATS = {"csv": to_csv, "json": to_json}
 
@@ -40,7 +40,7 @@ def run_tags(args: argparse.Namespace) -> int:
         print(err, file=sys.stderr)
         return 1
     try:
-        settings = TagSettings(WordOrder(project.tags.word_order))
+        settings = TagSettings.of(project.tags)
         text = FORMATS[args.format](tag_map(runtime.variables(), settings), settings)
     except TagMapError as err:
         print(f"error: {err}", file=sys.stderr)

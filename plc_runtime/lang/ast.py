@@ -245,6 +245,7 @@ class VarDecl:
     location: str | None
     span: Span
     spelling: str = ""
+    symbol: str | None = None  # {attribute 'symbol' := ...}: "read" or "readwrite" over Modbus
 
     def __post_init__(self) -> None:
         self.spelling = self.spelling or self.name

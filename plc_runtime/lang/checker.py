@@ -272,6 +272,8 @@ class _Checker:
                 }.get(v.section)
                 if group is not None:
                     group[v.name] = v.type
+                    if v.symbol is not None:
+                        fb.symbols[v.name] = v.symbol
             if self.contains(fb, fb, set()):
                 self.error(pou.span, f"function block {pou.name} contains an instance of itself")
 
@@ -322,7 +324,7 @@ class _Checker:
             elif section.constant and kind != "VAR_EXTERNAL":
                 self.error(decl.span, f"constant '{decl.spelling}' needs an initial value")
             into[decl.name] = Var(
-                decl.name, t, kind, section.constant, section.retain, location, init, decl.span
+                decl.name, t, kind, section.constant, section.retain, location, init, decl.span, decl.symbol
             )
 
     def location(self, decl: ast.VarDecl, t: Type, pou_kind: str) -> Location | None:

@@ -8,7 +8,7 @@ token and the parser reads the literal after it.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.values import TIME_UNITS, parse_date
@@ -131,13 +131,16 @@ class Token:
     """kind: IDENT, KW, INT, REAL, TIME, DATE, STRING, TYPED (a `TYPE#` prefix), DIRECT, OP or EOF.
 
     `value` is the upper-case name for IDENT/KW/TYPED, the decoded value for literals and the
-    operator text for OP; `text` is the source spelling.
+    operator text for OP; `text` is the source spelling. `pragmas` are the `{...}` pragmas written
+    just before the token (their text between the braces, and where each starts): the parser reads
+    the ones it knows, on a declaration, and ignores the others, as the standard allows.
     """
 
     kind: str
     value: object
     text: str
     span: Span
+    pragmas: tuple[tuple[str, Span], ...] = ()
 
 
 def parse_duration(body: str) -> int | None:
@@ -156,6 +159,7 @@ def parse_duration(body: str) -> int | None:
 def tokenize(source: str, path: str, diags: Diagnostics) -> list[Token]:
     """Split a whole file into tokens; bad characters and unclosed comments become diagnostics."""
     tokens: list[Token] = []
+    pragmas: dict[int, list[tuple[str, Span]]] = {}  # index of the token that follows -> its pragmas
     i, line, line_start, n = 0, 1, 0, len(source)
 
     def span_at(pos: int) -> Span:
@@ -185,9 +189,16 @@ def tokenize(source: str, path: str, diags: Diagnostics) -> list[Token]:
             end = source.find("\n", i)
             i = n if end < 0 else end
             continue
-        if c == "{":  # pragma: ignored, as the standard allows
+        if c == "{":
             end = source.find("}", i)
-            i = n if end < 0 else end + 1
+            if end < 0:
+                diags.error(span_at(i), "pragma is never closed (expected '}')")
+                break
+            pragmas.setdefault(len(tokens), []).append((source[i + 1 : end], span_at(i)))
+            for k in range(i, end):
+                if source[k] == "\n":
+                    line, line_start = line + 1, k + 1
+            i = end + 1
             continue
         span = span_at(i)
         if c.isalpha() or c == "_":
@@ -287,4 +298,6 @@ def tokenize(source: str, path: str, diags: Diagnostics) -> list[Token]:
             diags.error(span, f"unexpected character {c!r}")
             i += 1
     tokens.append(Token("EOF", None, "end of file", Span(path, line, i - line_start + 1)))
+    for k, written in pragmas.items():
+        tokens[k] = replace(tokens[k], pragmas=tuple(written))
     return tokens

@@ -61,6 +61,7 @@ class Var:
     location: Location | None
     init: Any
     span: Span
+    symbol: str | None = None  # the declaration's {attribute 'symbol'}: "read", "readwrite" or none
 
 
 @dataclass

@@ -6,6 +6,8 @@ A syntax error names what was expected and what was found; the parser then skips
 
 from __future__ import annotations
 
+import re
+
 from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import Token, tokenize
@@ -36,6 +38,10 @@ _OPENERS = {
 }
 _TOP = frozenset({"PROGRAM", "FUNCTION_BLOCK", "FUNCTION", "TYPE", "CONFIGURATION"})
 _COMPARE = ("=", "<>", "<", ">", "<=", ">=")
+# CODESYS's symbol attribute on a declaration: how the tag server exports the variable.
+_SYMBOL = re.compile(r"\s*attribute\s+'symbol'", re.IGNORECASE)
+_SYMBOL_VALUE = re.compile(r"\s*attribute\s+'symbol'\s*:=\s*'(\w*)'\s*", re.IGNORECASE)
+SYMBOL_ACCESS = ("read", "readwrite")
 
 
 class _SyntaxError(Exception):
@@ -59,7 +65,10 @@ def describe(tok: Token) -> str:
 
 def parse(source: str, path: str, diags: Diagnostics) -> ast.Unit:
     """Parse one file; every error goes to `diags` and the returned tree holds what could be read."""
-    return _Parser(tokenize(source, path, diags), path, diags).unit()
+    parser = _Parser(tokenize(source, path, diags), path, diags)
+    unit = parser.unit()
+    parser.check_symbols_placed()
+    return unit
 
 
 class _Parser:
@@ -68,6 +77,7 @@ class _Parser:
         self.pos = 0
         self.path = path
         self.diags = diags
+        self.symbols_read: set[Span] = set()  # the symbol attributes a declaration took
 
     # ---- token helpers ------------------------------------------------------------------------
 
@@ -217,6 +227,7 @@ class _Parser:
         return ast.VarSection(start.value, retain, constant, decls, start.span)
 
     def var_decl(self, section: str) -> list[ast.VarDecl]:
+        symbol = self.symbol(self.tok, section)
         names = [self.expect_ident("a variable name or 'END_VAR'")]
         while self.accept_op(","):
             names.append(self.expect_ident("a variable name"))
@@ -229,7 +240,36 @@ class _Parser:
         spec = self.type_spec()
         init = self.initializer() if self.accept_op(":=") else None
         self.expect_op(";", "after the declaration")
-        return [ast.VarDecl(t.value, spec, init, location, t.span, t.text) for t in names]
+        return [ast.VarDecl(t.value, spec, init, location, t.span, t.text, symbol) for t in names]
+
+    def symbol(self, tok: Token, section: str) -> str | None:
+        """The access of `{attribute 'symbol' := 'read' | 'readwrite'}` written before a declaration."""
+        access = None
+        for text, span in tok.pragmas:
+            if not _SYMBOL.match(text):
+                continue
+            self.symbols_read.add(span)
+            m = _SYMBOL_VALUE.fullmatch(text)
+            value = m.group(1).lower() if m else None
+            if section == "STRUCT":
+                self.diags.error(span, "attribute 'symbol' belongs on a variable's declaration, not a field")
+            elif value not in SYMBOL_ACCESS:
+                self.diags.error(
+                    span,
+                    "attribute 'symbol' is written {attribute 'symbol' := 'readwrite'} or "
+                    f"{{attribute 'symbol' := 'read'}}, got {{{text.strip()}}}",
+                )
+            else:
+                access = value
+        return access
+
+    def check_symbols_placed(self) -> None:
+        """A symbol attribute that no declaration took would be ignored without a word: say so."""
+        for tok in self.toks:
+            for text, span in tok.pragmas:
+                if _SYMBOL.match(text) and span not in self.symbols_read:
+                    where = "just before a variable's declaration (in a VAR section)"
+                    self.diags.error(span, f"attribute 'symbol' belongs {where}")
 
     def type_spec(self) -> ast.TypeSpec:
         tok = self.tok

@@ -93,6 +93,7 @@ class FbT(Type):
     inouts: dict[str, Type] = field(default_factory=dict)
     cls: type | None = None
     locals: dict[str, Type] = field(default_factory=dict)
+    symbols: dict[str, str] = field(default_factory=dict)  # member -> its {attribute 'symbol'} access
 
 
 def _e(name: str, kind: str, bits: int = 0, signed: bool = False) -> Elementary:

@@ -1,16 +1,20 @@
 """The engineering API over HTTP: status, statistics, programs, online change, variables, forcing, tags.
 
-`create_app(runtime)` builds a FastAPI application around one Runtime (no module state, so tests
-build one per runtime); `serve(runtime, host, port)` runs it with uvicorn on its own thread beside
-the scan thread, which is how `plclab runtime` starts it. Route handlers are plain functions that
-FastAPI runs on its thread pool: every Runtime method is thread-safe and returns quickly, except
-deploy, which compiles first and is serialized here so two deploys never race over the sources.
+`create_app(runtime, token, hosts)` builds a FastAPI application around one Runtime (no module
+state, so tests build one per runtime); `serve(runtime, token)` runs it with uvicorn on its own
+thread beside the scan thread, which is how `plclab runtime` starts it, with the token
+`load_token` keeps in the project's state directory. Every request passes `Guard` first (Host
+header, browser origin); changes, validate and the event stream need the token. Route handlers
+are plain functions that FastAPI runs on its thread pool: every Runtime method is thread-safe
+and returns quickly, except deploy, which compiles first and is serialized here so two deploys
+never race over the sources.
 The route reference is docs/engineering-api.md; /openapi.json is generated from the models.
 """
 
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import json
 import math
 import os
@@ -18,19 +22,23 @@ import secrets
 import socket
 import threading
 import time
-from collections.abc import Awaitable, Callable, Iterator, Mapping
+from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager, suppress
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 from typing import Annotated, Any
 
 import anyio
+import h11
 import uvicorn
 from fastapi import Depends, FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from starlette.datastructures import Headers, QueryParams
+from starlette.types import ASGIApp, Receive, Scope, Send
+from uvicorn.protocols.http.h11_impl import H11Protocol
 
 from plc_runtime import __version__
 from plc_runtime.engine.hooks import STATUS
@@ -41,10 +49,19 @@ from plc_runtime.ladder_render import render
 from plc_runtime.lang import ladder
 from plc_runtime.lang.diagnostics import Diagnostic, format_diagnostic
 from plc_runtime.loader import UnknownVariable, VarEntry, default_library
+from plc_runtime.project import Endpoint
 from plc_runtime.server import api_models as m
-from plc_runtime.server.tagmap import TagMapError, TagSettings, WordOrder, tag_map, to_json
+from plc_runtime.server.tagmap import TagMapError, TagSettings, tag_map, to_json
+from plc_runtime.statedir import API_TOKEN, open_state, write_private
 
-TOKEN_ENV = "PLCLAB_API_TOKEN"  # when set, `serve` requires it as a bearer token (docs/engineering-api.md)
+TOKEN_ENV = (
+    "PLCLAB_API_TOKEN"  # when set, the token instead of the state directory's (docs/engineering-api.md)
+)
+MAX_HEADERS = 16 * 1024  # bytes of a request's line and headers
+MAX_WS_MESSAGE = 64 * 1024  # bytes of a WebSocket message from a client (the stream ignores them anyway)
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
+WILDCARDS = ("0.0.0.0", "::", "")
+DOCS = ("/docs", "/docs/oauth2-redirect", "/openapi.json")  # no plant data: a browser reads them freely
 EVENT_QUEUE = 256  # events held per WebSocket client before its backlog is replaced by a status snapshot
 START_TIMEOUT_S = 10.0
 STOP_TIMEOUT_S = 5.0
@@ -54,6 +71,155 @@ BAD_VALUE = {422: {"model": m.Problem}}
 REFUSED = {409: {"model": m.Problem}}
 UNAUTHORIZED = {401: {"model": m.Problem}}
 BEARER = HTTPBearer(auto_error=False, description=f"the runtime's API token ({TOKEN_ENV})")
+
+
+@dataclass(frozen=True)
+class ApiToken:
+    """The API's bearer token and where it is kept: `where` is printed, the value never."""
+
+    value: str = field(repr=False)
+    where: str
+
+
+def load_token(state: Path) -> ApiToken:
+    """$PLCLAB_API_TOKEN, else `state`/api.token, made (0600, its directory 0700) when missing or empty.
+
+    The file is reused on later starts, so clients that read it once (the HMI, a script) keep working
+    across restarts; deleting it makes a new token at the next start. Raises StateDirError (OSError).
+    """
+    if os.environ.get(TOKEN_ENV):
+        return ApiToken(os.environ[TOKEN_ENV], f"${TOKEN_ENV}")
+    path = open_state(state) / API_TOKEN
+    try:
+        kept = next(iter(path.read_text(encoding="utf-8").split()), "")  # its first word
+    except FileNotFoundError:
+        kept = ""
+    except (OSError, UnicodeDecodeError) as exc:
+        raise OSError(f"{path}: cannot be read ({getattr(exc, 'strerror', None) or exc})") from None
+    if kept:
+        return ApiToken(kept, str(path))
+    token = secrets.token_urlsafe(32)
+    write_private(path, token.encode() + b"\n")
+    return ApiToken(token, str(path))
+
+
+@dataclass(frozen=True)
+class Hosts:
+    """The Host header values the API answers to, so a page of another name that resolves to this
+    machine (DNS rebinding) is refused: the bound address with its port, the loopback names when
+    bound to loopback, and `extra` ([api] hosts); a wildcard bind (0.0.0.0, ::) also answers to
+    the loopback names, this machine's host name and any IP address at its port.
+    """
+
+    names: frozenset[str]
+    port: int
+    any_address: bool = False
+
+    @classmethod
+    def bound(cls, host: str, port: int, extra: Iterable[str] = ()) -> Hosts:
+        wildcard = host in WILDCARDS
+        names = {_bracket(host)} if not wildcard else {socket.gethostname().lower()}
+        if wildcard or _loopback(host):
+            names.update(LOOPBACK_NAMES)
+        accepted = {name if name.startswith("[") else name.lower() for name in names}
+        accepted = {f"{name}:{port}" for name in accepted}
+        for entry in extra:
+            host_part, entry_port = _split_host(entry)
+            accepted.add(f"{host_part}:{entry_port if entry_port is not None else port}")
+        return cls(frozenset(accepted), port, wildcard)
+
+    def allows(self, header: str | None) -> bool:
+        if not header:
+            return False
+        host, port = _split_host(header)
+        port = 80 if port is None else port
+        if f"{host}:{port}" in self.names:
+            return True
+        return self.any_address and port == self.port and _address(host.strip("[]")) is not None
+
+    def refusal(self, header: str | None) -> str:
+        names = ", ".join(sorted(self.names)) + (
+            f", any IP address at port {self.port}" if self.any_address else ""
+        )
+        return (
+            f"this API answers to {names}, not to the Host {header or '(none)'!r}; "
+            "a name clients use to reach it goes in [api] hosts of the project file"
+        )
+
+
+def _split_host(text: str) -> tuple[str, int | None]:
+    """`name:port`, `[v6]:port`, `name` -> (lower-case host, port or None)."""
+    text = text.strip().lower()
+    if text.startswith("["):
+        host, _, rest = text.partition("]")
+        host += "]"
+        port = rest[1:] if rest.startswith(":") else ""
+    else:
+        host, colon, port = text.rpartition(":")
+        if not colon or ":" in host:  # no port, or a bare IPv6 address
+            host, port = text, ""
+    return host.rstrip("."), int(port) if port.isdigit() else None
+
+
+def _address(text: str) -> ipaddress.IPv4Address | ipaddress.IPv6Address | None:
+    try:
+        return ipaddress.ip_address(text)
+    except ValueError:
+        return None
+
+
+def _loopback(host: str) -> bool:
+    address = _address(host)
+    return host.lower() == "localhost" or (address is not None and address.is_loopback)
+
+
+def _bracket(host: str) -> str:
+    """An IPv6 address as a Host header writes it."""
+    address = _address(host)
+    return f"[{host}]" if address is not None and address.version == 6 else host
+
+
+class Guard:
+    """Before any route, HTTP or WebSocket: a Host the API does not answer to is refused (421),
+    and so is a request a browser makes (an Origin header, or Sec-Fetch-Site other than "none",
+    i.e. not typed in the address bar) without the token (403): a web page the user opens can
+    neither read the API nor, with a `no-cors` request, change the plant. The docs are exempt."""
+
+    def __init__(self, app: ASGIApp, hosts: Hosts, authorized: Callable[[str | None], bool]) -> None:
+        self.app, self.hosts, self.authorized = app, hosts, authorized
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] not in ("http", "websocket"):
+            return await self.app(scope, receive, send)
+        headers = Headers(scope=scope)
+        refused = None
+        if not self.hosts.allows(headers.get("host")):
+            refused = 421, self.hosts.refusal(headers.get("host"))
+        elif (
+            _from_browser(headers)
+            and scope["path"] not in DOCS
+            and not self.authorized(_given_token(scope, headers))
+        ):
+            refused = 403, "a request from a web page needs the runtime's API token (Authorization: Bearer)"
+        if refused is None:
+            return await self.app(scope, receive, send)
+        status, detail = refused
+        if scope["type"] == "websocket":  # closed before the handshake: the client sees HTTP 403
+            await send({"type": "websocket.close", "code": 1008, "reason": detail[:120]})
+        else:
+            await JSONResponse({"detail": detail}, status_code=status)(scope, receive, send)
+
+
+def _from_browser(headers: Headers) -> bool:
+    return "origin" in headers or headers.get("sec-fetch-site", "none").lower() != "none"
+
+
+def _given_token(scope: Scope, headers: Headers) -> str | None:
+    """The bearer token, or for a WebSocket (browsers cannot set its headers) also `?token=`."""
+    given = _bearer(headers.get("authorization"))
+    if given is None and scope["type"] == "websocket":
+        given = QueryParams(scope.get("query_string", b"")).get("token")
+    return given
 
 
 class Programs:
@@ -94,8 +260,9 @@ class Programs:
         return out
 
 
-def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
-    """The API application for `runtime`; with a `token`, state-changing routes and /api/events need it."""
+def create_app(runtime: Runtime, token: str, hosts: Hosts) -> FastAPI:
+    """The API application for `runtime`: changes, validate and /api/events need `token`, and every
+    request a Host of `hosts` (and the token, when a browser sends it)."""
     programs = Programs(runtime)
     deploying = threading.Lock()
     ladders = LadderViews(default_library())
@@ -107,8 +274,11 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
         redoc_url=None,
     )
 
+    if not token:
+        raise ValueError("the engineering API needs a token")
+
     def authorized(given: str | None) -> bool:
-        return token is None or (given is not None and secrets.compare_digest(given.encode(), token.encode()))
+        return given is not None and secrets.compare_digest(given.encode(), token.encode())
 
     def require_token(credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(BEARER)]) -> None:
         """The one place a client is let through to a state-changing route."""
@@ -121,6 +291,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
 
     changes = [Depends(require_token)]
     _install_error_handlers(app)
+    app.add_middleware(Guard, hosts=hosts, authorized=authorized)
 
     def status() -> m.StatusOut:
         s = runtime.status()
@@ -204,7 +375,13 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
         mine = [d for d in programs.errors if d.path == key]
         return m.ProgramOut(path=path, text=runtime.sources()[key], diagnostics=programs.diagnostics(mine))
 
-    @app.post("/api/validate", response_model=m.ValidateOut, responses=BAD_VALUE, tags=["programs"])
+    @app.post(
+        "/api/validate",
+        response_model=m.ValidateOut,
+        responses={**BAD_VALUE, **UNAUTHORIZED},
+        dependencies=changes,
+        tags=["programs"],
+    )
     def validate(body: m.SourcesIn) -> m.ValidateOut:
         """Compile the given texts (other files as running) without deploying."""
         diagnostics = runtime.validate(programs.to_runtime(body.sources))
@@ -354,7 +531,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
     @app.get("/api/tags", response_model=m.TagMapOut, responses=REFUSED, tags=["tags"])
     def get_tags() -> Response:
         """The Modbus tag map, the same document as `plclab tags --format json`."""
-        settings = TagSettings(WordOrder(runtime.project.tags.word_order))
+        settings = TagSettings.of(runtime.project.tags)
         try:
             text = to_json(tag_map(runtime.variables(), settings), settings)
         except TagMapError as exc:
@@ -366,8 +543,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
     @app.websocket("/api/events")
     async def events(websocket: WebSocket) -> None:
         """A status snapshot, then every runtime event as one JSON text message each."""
-        given = _bearer(websocket.headers.get("authorization")) or websocket.query_params.get("token")
-        if not authorized(given):
+        if not authorized(_given_token(websocket.scope, websocket.headers)):
             await websocket.close(code=1008, reason="this stream needs the runtime's API token")
             return
         await websocket.accept()
@@ -549,14 +725,16 @@ def _bearer(header: str | None) -> str | None:
 # ---- serving -----------------------------------------------------------------------------------------
 
 
-def serve(runtime: Runtime, host: str, port: int, token: str | None = None) -> Callable[[], None]:
+def serve(runtime: Runtime, token: ApiToken, endpoint: Endpoint | None = None) -> Callable[[], None]:
     """Serve the API on a thread until the returned function is called; port 0 picks a free one.
 
-    The token defaults to $PLCLAB_API_TOKEN. The socket is bound here, so a busy port is one OSError
-    sentence for the caller (plclab runtime prints it and exits 1) instead of uvicorn exiting a thread.
-    Signals stay with the caller: uvicorn installs no handlers off the main thread.
+    `endpoint` defaults to the project's [api] (address, hosts, connection limit, idle timeout).
+    The socket is bound here, so a busy port is one OSError sentence for the caller (plclab runtime
+    prints it and exits 1) instead of uvicorn exiting a thread. Signals stay with the caller:
+    uvicorn installs no handlers off the main thread.
     """
-    token = token if token is not None else os.environ.get(TOKEN_ENV) or None
+    api = endpoint or runtime.project.api
+    host, port = api.host, api.port
     try:
         family = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0][0]
         sock = socket.create_server((host, port), family=family)
@@ -564,8 +742,19 @@ def serve(runtime: Runtime, host: str, port: int, token: str | None = None) -> C
         # create_server appends the address to strerror; a resolver error's errno is negative
         reason = os.strerror(exc.errno) if exc.errno and exc.errno > 0 else exc.strerror or str(exc)
         raise OSError(f"API: cannot listen on {host}:{port} ({reason})") from None
+    bound = sock.getsockname()[1]
     config = uvicorn.Config(
-        create_app(runtime, token), log_level="warning", lifespan="off", timeout_graceful_shutdown=1
+        create_app(runtime, token.value, Hosts.bound(host, bound, api.hosts)),
+        log_level="warning",
+        lifespan="off",
+        timeout_graceful_shutdown=1,
+        http=_IdleLimitedH11,
+        limit_concurrency=api.max_connections + 1,  # uvicorn counts the asking connection too
+        timeout_keep_alive=api.idle_timeout_s,  # type: ignore[arg-type]  # uvicorn takes a float
+        h11_max_incomplete_event_size=MAX_HEADERS,
+        ws_max_size=MAX_WS_MESSAGE,
+        proxy_headers=False,  # nothing stands in front: X-Forwarded-* are a client's word, not a proxy's
+        server_header=False,
     )
     server = uvicorn.Server(config)
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, name="plc-api", daemon=True)
@@ -577,9 +766,8 @@ def serve(runtime: Runtime, host: str, port: int, token: str | None = None) -> C
         server.should_exit = True
         sock.close()
         raise OSError(f"API: the server on {host}:{port} did not start")
-    bound = sock.getsockname()[1]
-    auth = "token required for changes" if token else "no token"
-    print(f"runtime: engineering API on http://{host}:{bound}/api ({auth}; /openapi.json)", flush=True)
+    where = f"http://{_bracket(host)}:{bound}/api"
+    print(f"runtime: engineering API on {where} (token in {token.where}; /openapi.json)", flush=True)
 
     def close() -> None:
         server.should_exit = True
@@ -587,3 +775,26 @@ def serve(runtime: Runtime, host: str, port: int, token: str | None = None) -> C
         sock.close()
 
     return close
+
+
+class _IdleLimitedH11(H11Protocol):
+    """uvicorn's h11 protocol with its keep-alive timeout also running from the connection's start
+    until a request's headers are complete: a client that connects and sends nothing, or its
+    headers a byte at a time, is closed after idle_timeout_s instead of holding one of the
+    max_connections forever."""
+
+    def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+        super().connection_made(transport)
+        self.timeout_keep_alive_task = self.loop.call_later(
+            self.timeout_keep_alive, self.timeout_keep_alive_handler
+        )
+
+    def data_received(self, data: bytes) -> None:
+        waiting = self.timeout_keep_alive_task
+        self.timeout_keep_alive_task = None  # so that the base class does not cancel it
+        super().data_received(data)
+        if waiting is not None:
+            if self.conn.their_state is h11.IDLE and self.timeout_keep_alive_task is None:
+                self.timeout_keep_alive_task = waiting  # the request's headers are not complete yet
+            else:
+                waiting.cancel()

@@ -21,6 +21,7 @@ from plc_runtime.lang.model import Location
 
 if TYPE_CHECKING:
     from plc_runtime.loader import VarEntry
+    from plc_runtime.project import Endpoint
 
 
 class Table(StrEnum):
@@ -96,6 +97,12 @@ _SUBRANGE = re.compile(r"(\w+)\(.*\)")
 @dataclass(frozen=True)
 class TagSettings:
     word_order: WordOrder = WordOrder.HIGH_FIRST
+    writable: tuple[str, ...] = ()  # [tags] writable: the non-located variables a client may write
+
+    @classmethod
+    def of(cls, tags: Endpoint) -> TagSettings:
+        """The settings of a project's [tags] table."""
+        return cls(WordOrder(tags.word_order), tags.writable)
 
 
 @dataclass(frozen=True)
@@ -136,9 +143,33 @@ def encoding_type(type_text: str) -> str | None:
 
 
 def read_only(entry: VarEntry) -> bool:
-    """Inputs, constants and status tags: what a Modbus write must not set."""
+    """Inputs, constants and status tags: what a Modbus write must not set, and which go to the
+    input tables."""
     located_input = entry.location is not None and entry.location.area == "I"
     return entry.constant or located_input or entry.section in ("VAR_INPUT", STATUS)
+
+
+def exported_writable(entry: VarEntry, patterns: Sequence[re.Pattern]) -> bool:
+    """Whether a Modbus client may write a variable that is not read-only by nature: a located one
+    (%Q, %M) may; a program's internal one only when its declaration says
+    {attribute 'symbol' := 'readwrite'}, or when a [tags] writable pattern matches it and its
+    declaration does not say 'read'. Its table and address do not depend on this."""
+    if entry.location is not None or entry.symbol == "readwrite":
+        return True
+    return entry.symbol != "read" and any(p.fullmatch(_plain(entry.path)) for p in patterns)
+
+
+def writable_patterns(patterns: Sequence[str]) -> list[re.Pattern]:
+    """[tags] writable patterns as expressions: `*` any run of characters, `?` one, the rest
+    (brackets included: `A[1]` is an element) literal; case and spaces do not matter."""
+    return [
+        re.compile("".join({"*": ".*", "?": "."}.get(c) or re.escape(c) for c in _plain(p)), re.IGNORECASE)
+        for p in patterns
+    ]
+
+
+def _plain(path: str) -> str:
+    return "".join(path.split())
 
 
 def tag_map(variables: Sequence[VarEntry], settings: TagSettings = TagSettings()) -> list[TagDef]:
@@ -146,6 +177,7 @@ def tag_map(variables: Sequence[VarEntry], settings: TagSettings = TagSettings()
     nxt = {(status, t): STATUS_START if status else AUTO_START for status in (True, False) for t in Table}
     taken: set[tuple[Table, int]] = set()
     tags: list[TagDef] = []
+    patterns = writable_patterns(settings.writable)
     for entry in variables:
         kind = encoding_type(entry.type)
         if kind is None or entry.section in ("VAR_TEMP", "VAR_IN_OUT"):
@@ -169,7 +201,8 @@ def tag_map(variables: Sequence[VarEntry], settings: TagSettings = TagSettings()
             place = key[1], nxt[key]
             nxt[key] += count
         table, address = place
-        access = "ro" if ro or not table.writable else "rw"
+        writable = not ro and table.writable and exported_writable(entry, patterns)
+        access = "rw" if writable else "ro"
         tags.append(TagDef(entry.path, kind, access, table, address, count, settings.word_order))
     return tags
 

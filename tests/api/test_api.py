@@ -6,13 +6,13 @@ import asyncio
 import json
 
 import pytest
-from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.project import load_project
 from plc_runtime.server import api
-from plc_runtime.server.api import EventStream, create_app
+from plc_runtime.server.api import EventStream
+from tests.api.client import TOKEN, api_client
 
 PROGRAM = """FUNCTION_BLOCK ACC
 VAR_INPUT step : DINT; END_VAR
@@ -57,7 +57,7 @@ def rt(tmp_path):
 
 @pytest.fixture
 def client(rt):
-    with TestClient(create_app(rt)) as client:
+    with api_client(rt) as client:
         yield client
 
 
@@ -304,20 +304,23 @@ def test_a_slow_client_gets_one_snapshot_in_place_of_its_backlog():
     assert sent[1] == {"event": "force", "path": "n", "value": api.EVENT_QUEUE}
 
 
-def test_with_a_token_changes_and_the_stream_need_it(rt):
-    with TestClient(create_app(rt, token="s3cret")) as client:
+def test_changes_validate_and_the_stream_need_the_token_reads_do_not(rt):
+    with api_client(rt, authorized=False) as client:
         assert client.get("/api/status").status_code == 200
         refused = client.post("/api/plc/run")
         assert refused.status_code == 401 and refused.headers["www-authenticate"] == "Bearer"
         assert "Authorization: Bearer <token>" in refused.json()["detail"]
+        body = {"sources": {"main.st": PROGRAM}}
+        assert client.post("/api/validate", json=body).status_code == 401
         wrong = {"Authorization": "Bearer nope"}
         assert client.put("/api/variables/n", json={"value": 1}, headers=wrong).status_code == 401
-        good = {"Authorization": "Bearer s3cret"}
+        good = {"Authorization": f"Bearer {TOKEN}"}
+        assert client.post("/api/validate", json=body, headers=good).json()["ok"] is True
         assert client.post("/api/plc/run", headers=good).json()["state"] == "RUN"
         with pytest.raises(WebSocketDisconnect) as closed, client.websocket_connect("/api/events"):
             pass
         assert closed.value.code == 1008
-        with client.websocket_connect("/api/events?token=s3cret") as ws:
+        with client.websocket_connect(f"/api/events?token={TOKEN}") as ws:
             assert ws.receive_json()["status"]["state"] == "RUN"
         with client.websocket_connect("/api/events", headers=good) as ws:
             assert ws.receive_json()["event"] == "status"
@@ -345,7 +348,7 @@ def test_an_internal_error_is_one_json_sentence_not_a_traceback(rt, monkeypatch)
         raise KeyError("interval_us")
 
     monkeypatch.setattr(rt, "stats", broken)
-    with TestClient(create_app(rt), raise_server_exceptions=False) as client:
+    with api_client(rt, raise_server_exceptions=False) as client:
         response = client.get("/api/stats")
     assert response.status_code == 500
     assert response.json() == {

@@ -6,11 +6,10 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 import pytest
-from fastapi.testclient import TestClient
 
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.project import load_project
-from plc_runtime.server.api import create_app
+from tests.api.client import api_client
 
 MOTOR = """PROGRAM MOTOR
 VAR
@@ -51,7 +50,7 @@ def rt(tmp_path):
 
 @pytest.fixture
 def client(rt):
-    with TestClient(create_app(rt)) as client:
+    with api_client(rt) as client:
         assert client.post("/api/plc/run").status_code == 200
         rt.run_for(0.02)
         yield client
@@ -106,7 +105,7 @@ def test_a_deploy_gives_the_new_rungs(rt, client):
 def test_an_instance_is_chosen_by_name(tmp_path):
     rt = project(tmp_path, {"motor.ld": MOTOR + CONFIG})
     try:
-        with TestClient(create_app(rt)) as client:
+        with api_client(rt) as client:
             client.post("/api/plc/run")
             client.put("/api/variables/right.Start", json={"value": True})
             rt.run_for(0.02)

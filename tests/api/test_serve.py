@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
 import socket
+import stat
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import httpx
 import pytest
@@ -16,8 +19,11 @@ from websockets.sync.client import connect
 
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.project import load_project
-from plc_runtime.server.api import serve
+from plc_runtime.server.api import ApiToken, load_token, serve
 from tests.conftest import REPO
+
+TOKEN = ApiToken("serve-token", "the test")
+AUTH = {"Authorization": "Bearer serve-token"}
 
 PROGRAM = "PROGRAM MAIN\nVAR n : DINT; motor AT %QW0 : INT; END_VAR\nn := n + 1;\nEND_PROGRAM\n"
 # A device on a port nobody listens on: the runtime runs with the device reported down.
@@ -57,13 +63,15 @@ def project_file(tmp_path):
 
 def test_serve_answers_http_and_the_event_stream_then_stops(project_file, capsys):
     rt = Runtime(load_project(project_file))  # real time, no driver added: no device
-    close = serve(rt, "127.0.0.1", 0)
+    close = serve(rt, TOKEN)
     try:
-        url = re.search(r"on (http://\S+)/api", capsys.readouterr().out).group(1)
+        out = capsys.readouterr().out
+        assert "(token in the test; /openapi.json)" in out and "serve-token" not in out
+        url = re.search(r"on (http://\S+)/api", out).group(1)
         assert httpx.get(f"{url}/api/status").json()["state"] == "STOP"
-        with connect(url.replace("http", "ws") + "/api/events") as ws:
+        with connect(url.replace("http", "ws") + "/api/events", additional_headers=AUTH) as ws:
             assert json.loads(ws.recv(timeout=5))["event"] == "status"
-            assert httpx.post(f"{url}/api/plc/run").json()["state"] == "RUN"
+            assert httpx.post(f"{url}/api/plc/run", headers=AUTH).json()["state"] == "RUN"
             assert json.loads(ws.recv(timeout=5)) == {"event": "state", "state": "RUN"}
     finally:
         close()
@@ -79,26 +87,76 @@ def test_a_busy_port_is_one_clear_error(project_file):
         taken.listen()
         port = taken.getsockname()[1]
         with pytest.raises(OSError, match=rf"^API: cannot listen on 127\.0\.0\.1:{port} \(.+\)$"):
-            serve(rt, "127.0.0.1", port)
+            serve(rt, TOKEN, replace(rt.project.api, port=port))
     rt.close()
 
 
-def test_plclab_runtime_serves_the_api_and_stops_on_sigterm(project_file):
+def start_runtime(project_file) -> tuple[subprocess.Popen, str, str]:
+    """`plclab runtime` as a subprocess without PLCLAB_API_TOKEN: its API's URL and start line."""
+    env = {k: v for k, v in os.environ.items() if k != "PLCLAB_API_TOKEN"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "plc_runtime.cli", "runtime", "--project", str(project_file)],
         cwd=REPO,
+        env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    for line in proc.stdout:
+        found = re.search(r"engineering API on (http://\S+)/api", line)
+        if found:
+            return proc, found.group(1), line
+    proc.wait()
+    raise AssertionError(proc.stderr.read())
+
+
+def stop(proc: subprocess.Popen) -> int:
+    proc.send_signal(signal.SIGTERM)
     try:
-        url = None
-        for line in proc.stdout:
-            found = re.search(r"engineering API on (http://\S+)/api", line)
-            if found:
-                url = found.group(1)
-                break
-        assert url, proc.stderr.read() if proc.poll() is not None else "no API line"
+        return proc.wait(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_plclab_runtime_makes_its_token_at_the_first_start_and_keeps_it(project_file):
+    state = project_file.parent / "project.state"
+    proc, url, line = start_runtime(project_file)
+    try:
+        token = (state / "api.token").read_text().strip()
+        assert len(token) >= 32 and token not in line
+        assert f"(token in {state / 'api.token'}; /openapi.json)" in line
+        assert stat.S_IMODE(state.stat().st_mode) == 0o700
+        assert stat.S_IMODE((state / "api.token").stat().st_mode) == 0o600
+        assert httpx.post(f"{url}/api/plc/stop", timeout=5).status_code == 401
+        good = {"Authorization": f"Bearer {token}"}
+        assert httpx.post(f"{url}/api/plc/stop", headers=good, timeout=5).json()["state"] == "STOP"
+    finally:
+        assert stop(proc) == 0
+    proc, url, _ = start_runtime(project_file)  # a later start: the same token
+    try:
+        assert (state / "api.token").read_text().strip() == token
+        assert httpx.post(f"{url}/api/plc/stop", headers=good, timeout=5).status_code == 200
+    finally:
+        assert stop(proc) == 0
+
+
+def test_the_environment_token_overrides_the_file(project_file, monkeypatch, tmp_path):
+    monkeypatch.setenv("PLCLAB_API_TOKEN", "from-env")
+    assert load_token(tmp_path / "state") == ApiToken("from-env", "$PLCLAB_API_TOKEN")
+    assert not (tmp_path / "state").exists()
+    monkeypatch.delenv("PLCLAB_API_TOKEN")
+    (tmp_path / "state").mkdir(mode=0o755)
+    (tmp_path / "state" / "api.token").write_text("\n")  # empty: a new one is made
+    made = load_token(tmp_path / "state")
+    assert made.value and made.value == (tmp_path / "state" / "api.token").read_text().strip()
+    assert stat.S_IMODE((tmp_path / "state").stat().st_mode) == 0o700
+
+
+def test_plclab_runtime_serves_the_api_and_stops_on_sigterm(project_file):
+    proc, url, _ = start_runtime(project_file)
+    try:
         status = httpx.get(f"{url}/api/status", timeout=5).json()
         assert status["project"] == "served" and status["mode"] == "realtime"
         assert status["devices"]["plant"]["ok"] is False
@@ -106,28 +164,8 @@ def test_plclab_runtime_serves_the_api_and_stops_on_sigterm(project_file):
         while httpx.get(f"{url}/api/stats", timeout=5).json()["MAIN"]["cycles"] == 0:
             assert time.monotonic() < deadline, "no RUN scans counted in 5 s"
             time.sleep(0.05)
-        proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=15) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-
-
-def test_serve_takes_the_token_from_the_environment(project_file, monkeypatch, capsys):
-    monkeypatch.setenv("PLCLAB_API_TOKEN", "from-env")
-    rt = Runtime(load_project(project_file))
-    close = serve(rt, "127.0.0.1", 0)
-    try:
-        out = capsys.readouterr().out
-        assert "token required for changes" in out
-        url = re.search(r"on (http://\S+)/api", out).group(1)
-        assert httpx.post(f"{url}/api/plc/run").status_code == 401
-        ok = httpx.post(f"{url}/api/plc/run", headers={"Authorization": "Bearer from-env"})
-        assert ok.json()["state"] == "RUN"
-    finally:
-        close()
-        rt.close()
+        assert stop(proc) == 0
 
 
 def test_plclab_runtime_on_a_busy_api_port_says_so_in_one_line(project_file, run_plclab):

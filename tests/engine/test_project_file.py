@@ -23,7 +23,8 @@ def test_defaults_and_overrides(tmp_path):
     p = load_project(write_project(tmp_path, "", port=5020))
     assert (p.task_interval_ms, p.watchdog_factor, p.tags.port, p.api.port) == (10.0, 10.0, 5502, 8000)
     assert p.tags.word_order == "high_first" and p.watch and p.retain.file is None
-    assert p.tags.publish_ms == 10.0
+    assert p.tags.publish_ms == 10.0 and p.tags.writable == ()
+    assert (p.api.max_connections, p.api.idle_timeout_s, p.api.hosts) == (64, 5.0, ())
     assert p.programs == (tmp_path / "program.st",)
     moved = p.with_device_address("plant", "plant", 5021).with_host("0.0.0.0")
     assert (moved.device("plant").host, moved.device("plant").port, moved.tags.host, moved.api.host) == (
@@ -43,6 +44,14 @@ def test_defaults_and_overrides(tmp_path):
         ("[tags]\nword_order = 'middle'", "", "tags.word_order: is one of high_first, low_first"),
         ("[tags]\npublish_ms = 5000", "", "tags.publish_ms: is 0 (every scan) or a period up to 1000 ms"),
         ("[api]\npublish_ms = 5", "", "api.publish_ms: unknown key"),
+        ("[api]\nmax_connections = 0", "", "api.max_connections: is 1..10000, got 0"),
+        ("[api]\nidle_timeout_s = -1", "", "api.idle_timeout_s: must be greater than 0"),
+        ("[api]\nhosts = ['plc', 'evil/x']", "", "api.hosts[1]: expected a host name or address"),
+        ("[api]\nwritable = ['*']", "", "api.writable: unknown key"),
+        ("[tags]\nwritable = 'main.*'", "", "tags.writable: expected a list, got 'main.*'"),
+        ("[tags]\nwritable = ['main.K?', '%MW0']", "", "tags.writable[1]: expected a variable path with * and ?"),
+        ("[tags]\nwritable = ['']", "", "tags.writable[0]: expected a variable path"),
+        ("[tags]\nhosts = ['plc']", "", "tags.hosts: unknown key"),
         ("[safe_outputs]\n'%IW0' = 1", "", "only %Q outputs have safe values"),
         ("[sim]\ndevice = 'pump'", "", "sim.device: no device named 'pump'"),
         ("", "[[devices]]\nname = 'plant'\nkind = 'profibus'", "devices.plant.kind: the only kind"),
