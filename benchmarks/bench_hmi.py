@@ -111,7 +111,7 @@ async def latency(hmi_url: str, tags_port: int, in_address: int, changes: int) -
     return times
 
 
-async def load_phase(hmi_url: str, api_url: str, hmi_pid: int, clients: int, phase_s: float) -> dict:
+async def load_phase(hmi_url: str, api: dict, hmi_pid: int, clients: int, phase_s: float) -> dict:
     async with httpx.AsyncClient(base_url=hmi_url) as http:
         cookie = await session_cookie(http)
     ws_url = hmi_url.replace("http", "ws") + "/ws"
@@ -129,13 +129,13 @@ async def load_phase(hmi_url: str, api_url: str, hmi_pid: int, clients: int, pha
 
     tasks = [asyncio.create_task(client(i)) for i in range(clients)]
     await asyncio.sleep(1.0)
-    async with httpx.AsyncClient(base_url=api_url) as api:
-        (await api.post("/api/plc/restart")).raise_for_status()
+    async with httpx.AsyncClient(**api) as plc:
+        (await plc.post("/api/plc/restart")).raise_for_status()
         start_count = list(received)
         cpu0, t0 = cpu_seconds(hmi_pid), time.monotonic()
         await asyncio.sleep(phase_s)
         cpu1, t1 = cpu_seconds(hmi_pid), time.monotonic()
-        stats = (await api.get("/api/stats")).json()["MAIN"]
+        stats = (await plc.get("/api/stats")).json()["MAIN"]
     stop.set()
     await asyncio.gather(*tasks)
     rate = [(r - s) / (t1 - t0) for r, s in zip(received, start_count, strict=True)]
@@ -161,7 +161,7 @@ def main() -> None:
         (tmp_path / "main.st").write_text(PROGRAM, encoding="utf-8")
         (tmp_path / "bench.toml").write_text(
             f'programs = ["main.st"]\n[task]\ninterval_ms = 10\n[tags]\nport = {tags_port}\n'
-            f"[api]\nport = {api_port}\n",
+            f'writable = ["IN_V"]\n[api]\nport = {api_port}\n',
             encoding="utf-8",
         )
         env = {k: v for k, v in os.environ.items() if not k.startswith("PLCLAB_")}
@@ -177,10 +177,15 @@ def main() -> None:
             procs.append(runtime)
             wait_port(api_port, runtime)
             api_url = f"http://127.0.0.1:{api_port}"
+            token_file = tmp_path / "bench.state" / "api.token"  # made before the API's port answered
+            api = {
+                "base_url": api_url,
+                "headers": {"Authorization": f"Bearer {token_file.read_text().strip()}"},
+            }
             tag_list = httpx.get(f"{api_url}/api/tags").json()["tags"]
             address = {t["name"]: t["address"] for t in tag_list}
             results: dict = {"phases": []}
-            results["phases"].append(asyncio.run(no_hmi_phase(api_url, args.phase_s)))
+            results["phases"].append(asyncio.run(no_hmi_phase(api, args.phase_s)))
             hmi = subprocess.Popen(
                 [
                     *plclab,
@@ -189,6 +194,8 @@ def main() -> None:
                     f"127.0.0.1:{tags_port}",
                     "--api",
                     api_url,
+                    "--api-token-file",
+                    str(token_file),
                     "--port",
                     str(hmi_port),
                 ],
@@ -206,7 +213,7 @@ def main() -> None:
             for r in range(args.rounds):
                 for clients in (0, CLIENTS) if r % 2 == 0 else (CLIENTS, 0):
                     results["phases"].append(
-                        asyncio.run(load_phase(hmi_url, api_url, hmi.pid, clients, args.phase_s))
+                        asyncio.run(load_phase(hmi_url, api, hmi.pid, clients, args.phase_s))
                     )
         finally:
             for proc in procs[::-1]:
@@ -215,11 +222,11 @@ def main() -> None:
     report(results)
 
 
-async def no_hmi_phase(api_url: str, phase_s: float) -> dict:
-    async with httpx.AsyncClient(base_url=api_url) as api:
-        (await api.post("/api/plc/restart")).raise_for_status()
+async def no_hmi_phase(api: dict, phase_s: float) -> dict:
+    async with httpx.AsyncClient(**api) as plc:
+        (await plc.post("/api/plc/restart")).raise_for_status()
         await asyncio.sleep(phase_s)
-        stats = (await api.get("/api/stats")).json()["MAIN"]
+        stats = (await plc.get("/api/stats")).json()["MAIN"]
     return {
         "clients": "no HMI",
         "hmi_cpu_pct": 0.0,

@@ -37,7 +37,7 @@ from plc_runtime.engine.runtime import SPIN_S, Runtime
 from plc_runtime.io.setup import realtime
 from plc_runtime.project import Endpoint, Retain, TaskSettings, load_project
 from plc_runtime.server.modbus_tags import TagServer
-from plc_runtime.server.tagmap import TagSettings, WordOrder
+from plc_runtime.server.tagmap import TagSettings
 
 REPO = Path(__file__).resolve().parent.parent
 PROJECT = REPO / "ladder_programs" / "silva2013.toml"
@@ -113,7 +113,7 @@ def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, 
     )
     runtime = realtime(project)
     runtime.open()
-    settings = TagSettings(WordOrder(project.tags.word_order))
+    settings = TagSettings.of(project.tags)
     server = TagServer(settings, publish_s=project.tags.publish_ms / 1000)
     _, tag_port = server.start("127.0.0.1", 0)
     runtime.attach(server)

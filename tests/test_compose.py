@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+from pathlib import PurePosixPath
+from urllib.parse import urlsplit
+
 import yaml
 
 from plc_runtime.cli import build_parser
-from plc_runtime.demo import SERVICES
+from plc_runtime.demo import SERVICES, services
+from plc_runtime.project import load_project
+from plc_runtime.statedir import API_TOKEN
 from tests.conftest import REPO
+
+WORKDIR = PurePosixPath("/app")  # the Dockerfile's
 
 
 def load_compose() -> dict:
@@ -45,3 +52,28 @@ def test_each_service_command_parses():
 
 def test_demo_and_compose_start_the_same_services():
     assert [s.name for s in SERVICES] == list(load_compose()["services"])
+
+
+def after(command: list, flag: str) -> str:
+    return str(command[command.index(flag) + 1])
+
+
+def test_the_hmi_reads_the_token_the_runtime_keeps_in_its_state_volume():
+    """As `plclab demo` does (the HMI gets the runtime's token file), through a shared volume."""
+    compose = load_compose()
+    runtime, hmi = compose["services"]["runtime"], compose["services"]["hmi"]
+    project = load_project(REPO / after(runtime["command"], "--project"))
+    state = WORKDIR / project.state.relative_to(REPO).as_posix()
+    [volume] = [v.split(":")[0] for v in runtime["volumes"] if v.split(":")[1] == str(state)]
+    assert volume in compose["volumes"]
+    token_file = PurePosixPath(after(hmi["command"], "--api-token-file"))
+    assert token_file.name == API_TOKEN
+    assert f"{volume}:{token_file.parent}:ro" in hmi["volumes"]
+    demo_hmi = next(s for s in services() if s.name == "hmi")  # the demo's default project
+    assert after(list(demo_hmi.argv), "--api-token-file") == f"ladder_programs/silva2013.state/{API_TOKEN}"
+
+
+def test_the_runtime_is_called_by_its_host_name():
+    """The runtime binds 0.0.0.0, where its API answers to its own host name: the one the HMI uses."""
+    services_ = load_compose()["services"]
+    assert urlsplit(after(services_["hmi"]["command"], "--api")).hostname == services_["runtime"]["hostname"]

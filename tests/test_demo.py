@@ -53,6 +53,15 @@ def test_demo_brings_up_the_bench_and_stops_on_ctrl_c(tmp_path):
             timeout=5,
         )
         assert login.status_code == 200 and login.json()["role"] == "admin"
+        # the HMI reaches the API's changes with the token file the demo handed it
+        run = httpx.post(
+            f"http://{HOST}:{HMI_PORT}/api/plc/run",
+            headers={"X-CSRF-Token": login.json()["csrf"]},
+            cookies=login.cookies,
+            timeout=5,
+        )
+        assert run.status_code == 200 and run.json()["state"] == "RUN", run.text
+        assert httpx.post(f"http://{HOST}:{API_PORT}/api/plc/stop", timeout=5).status_code == 401
         for port in (PLANT_PORT, TAG_SERVER_PORT):
             client = ModbusTcpClient(HOST, port=port)
             assert client.connect(), port

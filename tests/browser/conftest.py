@@ -22,6 +22,9 @@ from urllib.parse import urlsplit
 import pytest
 from playwright import sync_api as playwright_sync  # the `browser` extra, installed by make test
 
+from plc_runtime.project import load_project
+from plc_runtime.statedir import API_TOKEN
+
 REPO = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
 OUTPUT = REPO / "test-output"
@@ -112,6 +115,8 @@ def bench(tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureReque
             f"127.0.0.1:{ports['tags']}",
             "--api",
             f"http://127.0.0.1:{ports['api']}",
+            "--api-token-file",
+            str(load_project(project).state / API_TOKEN),  # made by the runtime before its port answered
             "--plant",
             f"127.0.0.1:{ports['plant']}",
             "--port",

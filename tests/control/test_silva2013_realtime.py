@@ -95,6 +95,7 @@ def project_copy(tmp_path: Path) -> Path:
         (r"port = 5502", f"port = {free_port()}"),
         (r"port = 8000", f"port = {free_port()}"),
         (r'(run = "BENCH".*\n)', r"\1watch = false\n"),
+        (r"writable = \[", 'writable = ["pendulum.AutoStart", '),  # the test clears it over Modbus
     ]
     for pattern, replacement in changes:
         text, n = re.subn(pattern, replacement, text, count=1)

@@ -26,8 +26,10 @@ from plant_sim.device import Device
 from plant_sim.server import serve as serve_rig
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.project import load_project
+from plc_runtime.server.api import ApiToken
 from plc_runtime.server.api import serve as serve_api
 from plc_runtime.server.modbus_tags import TagServer
+from plc_runtime.server.tagmap import TagSettings
 
 PROGRAM = """PROGRAM MAIN
 VAR
@@ -38,13 +40,20 @@ VAR
     Level : REAL;
     Alarm : BOOL;
     N : DINT;
-    Limit : REAL := 5.0;
+    Limit : REAL := 5.0;  (* not in [tags] writable: read-only over Modbus *)
 END_VAR
 VAR CONSTANT
     MAXIMUM : REAL := 10.0;
 END_VAR
 N := N + 1;
 END_PROGRAM
+"""
+# [tags] writable: what the tests write over Modbus through the HMI
+PROJECT = """programs = ["main.st"]
+[task]
+interval_ms = 10
+[tags]
+writable = ["Start", "Stop", "SetpointBase", "Mode", "Level", "Alarm", "N"]
 """
 PASSWORDS = {"ada": "viewer-pass", "olga": "operator-pass", "erik": "engineer-pass", "root": "admin-pass"}
 ROLES = {"ada": "viewer", "olga": "operator", "erik": "engineer", "root": "admin"}
@@ -103,16 +112,18 @@ class Plc:
 
 @pytest.fixture
 def plc(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Plc]:
-    """The runtime requires a token for changes; the HMI sends it from the same variable."""
+    """The runtime requires its token for changes; the HMI sends it from PLCLAB_API_TOKEN."""
     monkeypatch.setenv("PLCLAB_API_TOKEN", "bench-token")
     (tmp_path / "main.st").write_text(PROGRAM, encoding="utf-8")
-    (tmp_path / "p.toml").write_text('programs = ["main.st"]\n[task]\ninterval_ms = 10\n', encoding="utf-8")
+    (tmp_path / "p.toml").write_text(PROJECT, encoding="utf-8")
     runtime = Runtime(load_project(tmp_path / "p.toml"))
-    tags = TagServer()
+    tags = TagServer(TagSettings.of(runtime.project.tags))
     tags.start("127.0.0.1", 0)
     runtime.attach(tags)
     port = free_port()
-    close_api = serve_api(runtime, "127.0.0.1", port)
+    close_api = serve_api(
+        runtime, ApiToken("bench-token", "the test"), replace(runtime.project.api, port=port)
+    )
     runtime.start()
     yield Plc(runtime, tags, f"http://127.0.0.1:{port}", close_api)
     close_api()

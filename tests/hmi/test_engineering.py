@@ -86,3 +86,22 @@ def test_instructor_push_and_reset_reach_the_rig(tmp_path, plc, rig):
         assert bad.status_code == 422 and "size" in bad.json()["detail"]
         assert c.post("/api/rig/push", json={"what": "tower"}, headers=headers).status_code == 422
         assert [e["action"] for e in hmi.audit.query(0, 2**62)].count("rig_push") == 2
+
+
+def test_the_token_comes_from_the_token_file_read_at_each_request(tmp_path, plc, monkeypatch):
+    """`plclab hmi --api-token-file`: no PLCLAB_API_TOKEN, the runtime's token in a file."""
+    monkeypatch.delenv("PLCLAB_API_TOKEN")
+    token_file = tmp_path / "api.token"
+    hmi = make_hmi(tmp_path, plc, api_token_file=token_file)
+    with TestClient(create_app(hmi)) as c:
+        headers = login(c, "erik")
+        missing = c.post("/api/plc/stop", headers=headers)
+        assert missing.status_code == 502
+        assert missing.json()["detail"] == (
+            f"the API token file {token_file} cannot be read (No such file or directory)"
+        )
+        token_file.write_text("wrong-token\n")
+        assert c.post("/api/plc/stop", headers=headers).status_code == 401  # the runtime's refusal, passed on
+        token_file.write_text("bench-token\n")  # the runtime made it after the HMI started
+        assert c.post("/api/plc/stop", headers=headers).json()["state"] == "STOP"
+        assert plc.runtime.state.value == "STOP"

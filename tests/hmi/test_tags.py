@@ -61,6 +61,7 @@ def test_writes_are_type_and_range_checked(hmi_client):
         ("N", 1.5): (422, "N is a DINT: expected a whole number"),
         ("MODE", "SPIN"): (422, "MODE takes one of HOLD, STEP, SINE"),
         ("MAXIMUM", 1.0): (409, "MAXIMUM is read-only"),
+        ("LIMIT", 1.0): (409, "LIMIT is read-only"),  # the PLC exports it read-only
         ("NOSUCH", 1): (404, "no tag 'NOSUCH'"),
     }
     for (name, value), (status, detail) in cases.items():

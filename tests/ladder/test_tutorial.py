@@ -238,13 +238,17 @@ def test_make_demo_runs_the_project_it_is_given():
     lines = make_demo_dry_run("PROJECT=ladder_programs/silva2013_ladder.toml")
     assert lines[-1] == ".venv/bin/plclab demo --project ladder_programs/silva2013_ladder.toml"
     assert make_demo_dry_run()[-1] == f".venv/bin/plclab demo --project {DEFAULT_PROJECT}"
-    # `plclab demo --project X` gives X to the runtime, and only the runtime's command line changes
+    # `plclab demo --project X` gives X to the runtime and X's token file to the HMI; nothing else changes
     project = "ladder_programs/silva2013_ladder.toml"
     args = build_parser().parse_args(["demo", "--project", project])
     assert args.project == project and build_parser().parse_args(["demo"]).project == DEFAULT_PROJECT
     chosen, default_services = services(project), services()
     assert [s.argv for s in chosen if s.name == "runtime"] == [("--project", project)]
-    assert [s for s in chosen if s.name != "runtime"] == [s for s in default_services if s.name != "runtime"]
+    token = ("--api-token-file", "ladder_programs/silva2013_ladder.state/api.token")
+    assert [s.argv[-2:] for s in chosen if s.name == "hmi"] == [token]
+    assert [(s.name, s.argv[:-2] if s.name == "hmi" else s.argv) for s in chosen if s.name != "runtime"] == [
+        (s.name, s.argv[:-2] if s.name == "hmi" else s.argv) for s in default_services if s.name != "runtime"
+    ]
     assert [s.argv for s in default_services if s.name == "runtime"] == [("--project", DEFAULT_PROJECT)]
 
 

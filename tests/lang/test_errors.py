@@ -149,3 +149,31 @@ def test_date_mistakes():
     assert any("malformed DATE literal 'D#2024-13-01'" in m for m in msgs)
     assert any("'+' is not defined for TOD and DATE" in m for m in msgs)
     assert any("DATE_TO_INT cannot convert DATE to INT" in m for m in msgs)
+
+
+def test_the_symbol_pragma_is_checked_where_it_stands_and_other_pragmas_are_ignored():
+    source = """PROGRAM T
+VAR
+  {attribute 'symbol' := 'write'}
+  a : INT;
+  {attribute 'hide'}
+  {attribute 'symbol' := 'readwrite'}
+  b : INT;
+END_VAR
+{attribute 'symbol' := 'readwrite'}
+a := 1; { a pragma over
+two lines }
+c := 1;
+END_PROGRAM
+TYPE S : STRUCT {attribute 'symbol' := 'read'} x : INT; END_STRUCT; END_TYPE
+"""
+    assert errors(source) == [
+        "3:3: attribute 'symbol' is written {attribute 'symbol' := 'readwrite'} or "
+        "{attribute 'symbol' := 'read'}, got {attribute 'symbol' := 'write'}",
+        "9:1: attribute 'symbol' belongs just before a variable's declaration (in a VAR section)",
+        "12:1: 'c' is not declared",  # the line count goes on through a pragma of two lines
+        "14:17: attribute 'symbol' belongs on a variable's declaration, not a field",
+    ]
+    assert errors("PROGRAM T\nVAR a : INT; END_VAR\n{ never closed\nEND_PROGRAM\n")[0] == (
+        "3:1: pragma is never closed (expected '}')"
+    )

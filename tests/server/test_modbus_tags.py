@@ -273,3 +273,39 @@ def test_values_are_refreshed_at_most_every_publish_period_but_a_new_map_at_once
     plc.instance.write("V", 3)
     plc.scan()
     assert server.image.read(Table.HOLDING_REGISTER, 1024, 1) == [3]
+
+
+INTERNALS = """
+PROGRAM P
+VAR
+    locked : REAL;
+    gain : REAL;
+    {attribute 'symbol' := 'readwrite'}
+    trim : REAL;
+    motor AT %QW0 : INT;
+END_VAR
+END_PROGRAM
+"""
+
+
+def test_an_internal_variable_takes_modbus_writes_only_when_the_project_or_its_declaration_says_so(
+    tag_server,
+):
+    """locked at 8192, gain at 8194, trim at 8196 (holding registers, whatever their access)."""
+    server = tag_server(TagSettings(writable=("GAIN",)))
+    plc = Plc(INTERNALS, server)
+    plc.scan()
+    words = AsyncModbusTcpClient.convert_to_registers(1.5, F32)
+
+    async def body(c: AsyncModbusTcpClient) -> None:
+        assert (await c.write_registers(AUTO_START, words)).exception_code == 2  # locked: illegal address
+        assert (await c.write_registers(AUTO_START, [*words, *words])).exception_code == 2  # nor with gain
+        assert (await c.read_holding_registers(AUTO_START, count=2)).registers == [0, 0]  # readable
+        assert not (await c.write_registers(AUTO_START + 2, words)).isError()  # gain: [tags] writable
+        assert not (await c.write_registers(AUTO_START + 4, words)).isError()  # trim: the pragma
+        assert not (await c.write_register(0, 7)).isError()  # %QW0 as before
+
+    with_client(server, body)
+    plc.scan()
+    values = {name: plc.instance.read(name) for name in ("LOCKED", "GAIN", "TRIM", "MOTOR")}
+    assert values == {"LOCKED": 0.0, "GAIN": 1.5, "TRIM": 1.5, "MOTOR": 7}

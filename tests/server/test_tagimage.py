@@ -29,7 +29,7 @@ END_PROGRAM
 
 
 def published(word_order: WordOrder = WordOrder.HIGH_FIRST) -> tuple[TagImage, Plc]:
-    image = TagImage(TagSettings(word_order))
+    image = TagImage(TagSettings(word_order, writable=("*",)))  # the internals too: these tests write them
     plc = Plc(SOURCE, image)
     image.publish(plc.view)
     return image, plc

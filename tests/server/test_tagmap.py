@@ -104,12 +104,14 @@ def test_other_variables_are_numbered_in_declaration_order_per_table():
     tags = tag_map(variables(AUTO))
     got = places(tags)
     assert got["CMD"] == ("input_register", AUTO_START, 1, "ro", "INT")  # a program's VAR_INPUT
-    assert got["DONE"] == ("coil", AUTO_START, 1, "rw", "BOOL")
-    assert got["FLAG"] == ("coil", AUTO_START + 1, 1, "rw", "BOOL")
-    assert got["C"] == ("holding_register", AUTO_START, 1, "rw", "INT")  # an enumeration: its integer
-    assert got["PCT"] == ("holding_register", AUTO_START + 1, 1, "rw", "INT")  # a subrange: its base
-    assert got["T"] == ("holding_register", AUTO_START + 2, 2, "rw", "TIME")
-    assert got["LT"] == ("holding_register", AUTO_START + 4, 4, "rw", "LTIME")
+    # internals are read-only unless [tags] writable or {attribute 'symbol'} say otherwise; they keep
+    # the writable tables, so that making one writable moves no address
+    assert got["DONE"] == ("coil", AUTO_START, 1, "ro", "BOOL")
+    assert got["FLAG"] == ("coil", AUTO_START + 1, 1, "ro", "BOOL")
+    assert got["C"] == ("holding_register", AUTO_START, 1, "ro", "INT")  # an enumeration: its integer
+    assert got["PCT"] == ("holding_register", AUTO_START + 1, 1, "ro", "INT")  # a subrange: its base
+    assert got["T"] == ("holding_register", AUTO_START + 2, 2, "ro", "TIME")
+    assert got["LT"] == ("holding_register", AUTO_START + 4, 4, "ro", "LTIME")
     assert got["ARR[1]"][:3] == ("holding_register", AUTO_START + 8, 2)
     assert got["ARR[2]"][:3] == ("holding_register", AUTO_START + 10, 2)
     assert [n for n in got if n.startswith("GRID")] == [
@@ -118,7 +120,7 @@ def test_other_variables_are_numbered_in_declaration_order_per_table():
         "GRID[1, 1]",
         "GRID[1, 2]",
     ]
-    assert got["GRID[1, 2]"] == ("holding_register", AUTO_START + 15, 1, "rw", "SINT")
+    assert got["GRID[1, 2]"] == ("holding_register", AUTO_START + 15, 1, "ro", "SINT")
     assert [n for n in got if n.startswith("TIMER.")] == ["TIMER.IN", "TIMER.PT", "TIMER.Q", "TIMER.ET"]
     assert got["TIMER.Q"][0] == "coil"
     assert got["BIG"][2] == 4
@@ -126,6 +128,51 @@ def test_other_variables_are_numbered_in_declaration_order_per_table():
     assert got["YES"] == ("discrete_input", AUTO_START, 1, "ro", "BOOL")
     assert "NAME" not in got and "SCRATCH" not in got  # STRING and VAR_TEMP are not exported
     assert tag_map(variables(AUTO)) == tags  # deterministic: a SCADA imports it once
+
+
+WRITABLE = """
+TYPE
+    Pair : STRUCT a : INT; b : INT; END_STRUCT;
+END_TYPE
+FUNCTION_BLOCK Gain
+VAR_INPUT k : REAL; END_VAR
+VAR
+    {attribute 'symbol' := 'readwrite'}
+    trim : REAL;
+    hidden : REAL;
+END_VAR
+END_FUNCTION_BLOCK
+PROGRAM P
+VAR
+    SetpointBase, SetpointMode : REAL;
+    Setpoint : REAL;
+    K1, K2, K10 : REAL;
+    {attribute 'symbol' := 'readwrite'}
+    manual : BOOL;
+    {attribute 'symbol' := 'read'}
+    Setpoint2 : REAL;
+    g : Gain;
+    {attribute 'symbol' := 'readwrite'} pair : Pair;
+    arr : ARRAY[1..2] OF INT;
+    motor AT %QW0 : INT;
+END_VAR
+END_PROGRAM
+"""
+
+
+def test_writable_patterns_and_the_symbol_pragma_open_internals_to_modbus_writes():
+    settings = TagSettings(writable=("setpoint?*", "K?", "g.K", "arr[2]"))  # paths as the map names them
+    tags = tag_map(variables(WRITABLE), settings)
+    access = {t.name: t.access for t in tags}
+    assert [n for n, a in access.items() if a == "rw"] == [
+        "SETPOINTBASE", "SETPOINTMODE", "K1", "K2", "MANUAL", "G.K", "G.TRIM", "PAIR.A", "PAIR.B", "ARR[2]",
+        "MOTOR",
+    ]  # fmt: skip
+    # not matched: Setpoint (`?*` wants one more character), K10; 'read' wins over a pattern;
+    # G.HIDDEN has no attribute of its own and no pattern; brackets are literal: ARR[2] only
+    assert {access[n] for n in ("SETPOINT", "K10", "SETPOINT2", "G.HIDDEN", "ARR[1]")} == {"ro"}
+    unchanged = {t.name: (t.table, t.address) for t in tag_map(variables(WRITABLE))}
+    assert {t.name: (t.table, t.address) for t in tags} == unchanged  # the same addresses either way
 
 
 def test_status_tags_fill_input_registers_from_their_own_range():
