@@ -201,9 +201,11 @@ def _print_event(event: dict) -> None:
 def start_tag_server(runtime: Runtime, project: Project) -> Closer:
     """The Modbus TCP tag server (docs/tag-server.md), published once per I/O-task scan."""
     from plc_runtime.server.modbus_tags import TagServer
-    from plc_runtime.server.tagmap import TagSettings
+    from plc_runtime.server.tagmap import TagSettings, unmatched_patterns
 
     settings = TagSettings.of(project.tags)
+    for pattern in unmatched_patterns(runtime.variables(), settings.writable):
+        print(f"warning: {project.path}: tags.writable: {pattern!r} matches no variable", file=sys.stderr)
     server = TagServer(settings, frozen_s=FROZEN_S, publish_s=project.tags.publish_ms / 1000)
     host, port = server.start(project.tags.host, project.tags.port)
     runtime.attach(server)

@@ -14,7 +14,7 @@ from pathlib import Path
 from plc_runtime.io.setup import realtime
 from plc_runtime.lang.diagnostics import CompileError
 from plc_runtime.project import ProjectError, load_project
-from plc_runtime.server.tagmap import TagMapError, TagSettings, tag_map, to_csv, to_json
+from plc_runtime.server.tagmap import TagMapError, TagSettings, tag_map, to_csv, to_json, unmatched_patterns
 
 FORMATS = {"csv": to_csv, "json": to_json}
 
@@ -42,6 +42,8 @@ def run_tags(args: argparse.Namespace) -> int:
     try:
         settings = TagSettings.of(project.tags)
         text = FORMATS[args.format](tag_map(runtime.variables(), settings), settings)
+        for pattern in unmatched_patterns(runtime.variables(), settings.writable):
+            print(f"warning: {project.path}: tags.writable: {pattern!r} matches no variable", file=sys.stderr)
     except TagMapError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

@@ -168,6 +168,13 @@ def writable_patterns(patterns: Sequence[str]) -> list[re.Pattern]:
     ]
 
 
+def unmatched_patterns(variables: Sequence[VarEntry], patterns: Sequence[str]) -> list[str]:
+    """The [tags] writable patterns that match no variable of the program: most likely a typo."""
+    paths = [_plain(e.path) for e in variables if e.location is None]
+    compiled = writable_patterns(patterns)
+    return [p for p, rx in zip(patterns, compiled, strict=True) if not any(rx.fullmatch(x) for x in paths)]
+
+
 def _plain(path: str) -> str:
     return "".join(path.split())
 

@@ -49,7 +49,7 @@ def test_defaults_and_overrides(tmp_path):
         ("[api]\nhosts = ['plc', 'evil/x']", "", "api.hosts[1]: expected a host name or address"),
         ("[api]\nwritable = ['*']", "", "api.writable: unknown key"),
         ("[tags]\nwritable = 'main.*'", "", "tags.writable: expected a list, got 'main.*'"),
-        ("[tags]\nwritable = ['main.K?', '%MW0']", "", "tags.writable[1]: expected a variable path with * and ?"),
+        ("[tags]\nwritable = ['main.K?', '%MW0']", "", "tags.writable[1]: expected a variable path"),
         ("[tags]\nwritable = ['']", "", "tags.writable[0]: expected a variable path"),
         ("[tags]\nhosts = ['plc']", "", "tags.hosts: unknown key"),
         ("[safe_outputs]\n'%IW0' = 1", "", "only %Q outputs have safe values"),

@@ -80,3 +80,16 @@ def test_a_missing_project_and_an_unwritable_output(tmp_path, capsys, run_plclab
     assert "Traceback" not in result.stderr
     assert main(["tags", str(project(tmp_path)), "--output", str(tmp_path / "no" / "dir.csv")]) == 1
     assert "error: cannot write" in capsys.readouterr().err
+
+
+def test_the_access_column_follows_tags_writable_and_an_unmatched_pattern_is_warned(tmp_path, capsys):
+    path = project(tmp_path, extra='[tags]\nwritable = ["enab*", "speed"]\n')
+    assert main(["tags", str(path)]) == 0
+    out, err = capsys.readouterr()
+    rows = {r["name"]: r["access"] for r in csv.DictReader(io.StringIO(out.split("\n", 1)[1]))}
+    assert rows == {"LEVEL": "ro", "MOTOR": "rw", "GAIN": "rw", "ENABLE": "rw"} | {
+        n: "ro" for n in rows if n.startswith("_")
+    }
+    assert err == f"warning: {path}: tags.writable: 'speed' matches no variable\n"
+    assert main(["tags", str(project(tmp_path))]) == 0
+    assert "\nENABLE,BOOL,ro,coil,8192,1\n" in capsys.readouterr().out  # by default: read-only, same place
