@@ -301,9 +301,11 @@ def test_bench_online_change_and_typo_as_the_tutorial_says(copy):
         printed = [b for b in bench if b.section == "3." and b.lang == "text" and not b.after_sh]
         for line in printed[0].text.splitlines():
             demo.wait_for(line, timeout=10, since=mark)
-        status, k1 = run_section("3.")
+        status, k1, undo = run_section("3.")
         assert status[1]["state"] == "RUN" and status[1]["generation"] == generation + 1
         assert k1[1]["value"] == -100.0
+        assert "Bearer $(cat ladder_programs/silva2013_ladder.state/api.token)" in undo[0]  # its file
+        assert httpx.put(f"{api}/api/variables/pendulum.K1", json={"value": -157.0}).status_code == 401
         time.sleep(2.0)  # the rod stays up on the new gain, the loop closed
         running = httpx.get(f"{api}/api/variables/pendulum.Running", timeout=5).json()["value"]
         theta = httpx.get(f"{api}/api/variables/pendulum.theta", timeout=5).json()["value"]
