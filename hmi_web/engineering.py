@@ -3,7 +3,7 @@
 The API's bodies and status codes are passed through as they are (its errors are already one
 sentence in `detail`, a refused deploy keeps its path:line:col diagnostics); a runtime that does
 not answer becomes one sentence naming its address. Every request carries the runtime's API token:
-PLCLAB_API_TOKEN, else the first line of the token file (`plclab hmi --api-token-file`), read at
+PLCLAB_API_TOKEN, else the first word of the token file (`plclab hmi --api-token-file`), read at
 each request so that a runtime that makes its token after the HMI started is still reached.
 """
 
