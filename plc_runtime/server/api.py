@@ -204,9 +204,9 @@ class Guard:
         if refused is None:
             return await self.app(scope, receive, send)
         status, detail = refused
-        if scope["type"] == "websocket":  # closed before the handshake: the client sees HTTP 403
-            await send({"type": "websocket.close", "code": 1008, "reason": detail[:120]})
-        else:
+        if scope["type"] == "websocket" and "websocket.http.response" not in scope.get("extensions", {}):
+            await send({"type": "websocket.close", "code": 1008})  # a server without denial responses: 403
+        else:  # for a WebSocket, the handshake's answer (uvicorn's denial response)
             await JSONResponse({"detail": detail}, status_code=status)(scope, receive, send)
 
 

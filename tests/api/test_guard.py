@@ -55,6 +55,10 @@ def test_a_host_the_api_does_not_answer_to_is_refused_in_one_sentence(api):
         assert detail.startswith(f"this API answers to 127.0.0.1:{port}, [::1]:{port}, localhost:{port}")
         assert repr(host) in detail and "[api] hosts" in detail and detail.count(". ") == 0
     assert httpx.get(f"{url}/api/status").json()["state"] == "STOP"  # the refused run did nothing
+    with pytest.raises(InvalidStatus) as refused:  # the stream too, the token notwithstanding
+        sock = socket.create_connection(("127.0.0.1", port))
+        connect(f"ws://evil.example:{port}/api/events?token={TOKEN}", sock=sock).close()
+    assert refused.value.response.status_code == 421
 
 
 def test_a_web_page_without_the_token_gets_nothing_and_changes_nothing(rt, api):
@@ -74,6 +78,7 @@ def test_a_web_page_without_the_token_gets_nothing_and_changes_nothing(rt, api):
     with pytest.raises(InvalidStatus) as refused:
         connect(url.replace("http", "ws") + "/api/events", origin="http://evil.example").close()
     assert refused.value.response.status_code == 403
+    assert b"needs the runtime's API token" in refused.value.response.body
     with connect(
         url.replace("http", "ws") + f"/api/events?token={TOKEN}", origin="http://evil.example"
     ) as ws:
