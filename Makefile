@@ -22,8 +22,10 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-# pytest exits 5 when no test was collected: absent tests are not a failure.
+# The system programs the tests run (chromium) come first: tools/system-packages.sh installs them or
+# says how. pytest exits 5 when no test was collected: absent tests are not a failure.
 test: lint
+	@bash tools/system-packages.sh
 	$(BIN)/python -m pytest; rc=$$?; if [ $$rc -eq 5 ]; then rc=0; fi; exit $$rc
 
 bench: $(STAMP)

@@ -1,16 +1,23 @@
 """`plclab demo`: start plant, runtime and HMI as separate processes, as on a real bench.
 
 Each box is its own process talking over TCP (see docs/architecture.md), started in dependency
-order, each waited for until its port answers before the next one starts.
+order, each waited for until its port answers before the next one starts, and stopped in the
+reverse order (the runtime writes its safe outputs to a plant that still listens). Ctrl-C or
+SIGTERM is a stop the user asked for: exit 0. A box that ends by itself is a crash: exit 1, naming
+the box and how it ended (its own reason is the last thing it printed).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import signal
 import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 HOST = "127.0.0.1"
@@ -109,10 +116,10 @@ def wait_for_port(port: int, timeout: float, proc: subprocess.Popen) -> bool:
 
 
 def stop_all(procs: dict[str, subprocess.Popen]) -> None:
-    for proc in procs.values():
+    """Each box in the reverse order of its start: SIGTERM, then SIGKILL after 5 s."""
+    for proc in reversed(procs.values()):
         if proc.poll() is None:
             proc.terminate()
-    for proc in procs.values():
         try:
             proc.wait(timeout=5)
         except subprocess.TimeoutExpired:
@@ -120,34 +127,92 @@ def stop_all(procs: dict[str, subprocess.Popen]) -> None:
             proc.wait()
 
 
-def run(args: argparse.Namespace) -> int:
-    procs: dict[str, subprocess.Popen] = {}
+def how_it_ended(returncode: int) -> str:
+    if returncode < 0:
+        with contextlib.suppress(ValueError):
+            return f"was killed by {signal.Signals(-returncode).name}"
+    return f"exited with code {returncode}"
+
+
+@contextlib.contextmanager
+def terminal_of_our_own() -> Iterator[None]:
+    """Make the demo the terminal's foreground process group while it runs.
+
+    Ctrl-C then reaches the demo alone, not `make` around it (which would report the demo's clean
+    stop as an interrupted build) nor the boxes (which the demo stops itself, in order). Does
+    nothing without a terminal, or when the demo already leads its group (started by a shell).
+    """
     try:
-        chosen = services(args.project)
-        for service in chosen:  # else wait_for_port would take whatever listens there for the service
-            if port_answers(service.port):
-                print(f"plclab demo: port {service.port} is already in use; stop what listens there first")
-                return 1
-        for service in chosen:
-            argv = [sys.executable, "-m", "plc_runtime.cli", service.command, *service.argv]
-            # no stdin: the services never prompt (the HMI's first start prints a password instead)
-            procs[service.name] = proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL)
-            if not wait_for_port(service.port, 30.0, proc):
-                print(f"plclab demo: {service.name} did not start (command: {' '.join(argv[2:])})")
-                return 1
-        print("\nplclab demo is running:")
-        for service in chosen:
-            print(f"  {service.name:8s} {service.look}")
-        print("Press Ctrl-C to stop.\n", flush=True)
-        deadline = None if args.duration is None else time.monotonic() + args.duration
-        while deadline is None or time.monotonic() < deadline:
-            for name, proc in procs.items():
-                if proc.poll() is not None:
-                    print(f"plclab demo: {name} exited with code {proc.returncode}; stopping the rest")
-                    return 1
-            time.sleep(0.2)
-        return 0
-    except KeyboardInterrupt:
-        return 0
+        ours = os.isatty(0) and os.tcgetpgrp(0) == os.getpgrp() != os.getpid()
+    except OSError:
+        ours = False
+    if not ours:
+        yield
+        return
+    before = os.getpgrp()
+    os.setpgid(0, 0)
+    _give_terminal(os.getpgrp())
+    try:
+        yield
     finally:
+        _give_terminal(before)
+
+
+def _give_terminal(group: int) -> None:
+    """tcsetpgrp from what may be a background group: SIGTTOU would stop us, so it is ignored meanwhile."""
+    previous = signal.signal(signal.SIGTTOU, signal.SIG_IGN)
+    try:
+        with contextlib.suppress(OSError):
+            os.tcsetpgrp(0, group)
+    finally:
+        signal.signal(signal.SIGTTOU, previous)
+
+
+def _stop_asked(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def run(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGTERM, _stop_asked)
+    procs: dict[str, subprocess.Popen] = {}
+    with terminal_of_our_own():
+        try:
+            code = _start_and_watch(args, procs)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: a stop the user asked for
+            code = 0
+            print("\nplclab demo: stopping the bench", flush=True)
+        for sig in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C does not cut the stop short
+            signal.signal(sig, signal.SIG_IGN)
         stop_all(procs)
+    if code == 0:
+        print("plclab demo: the bench stopped", flush=True)
+    return code
+
+
+def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen]) -> int:
+    """Start the boxes into `procs`, then watch them until --duration, or 1 when one fails."""
+    chosen = services(args.project)
+    for service in chosen:  # else wait_for_port would take whatever listens there for the service
+        if port_answers(service.port):
+            print(f"plclab demo: port {service.port} is already in use; stop what listens there first")
+            return 1
+    for service in chosen:
+        argv = [sys.executable, "-m", "plc_runtime.cli", service.command, *service.argv]
+        # no stdin: the services never prompt (the HMI's first start prints a password instead);
+        # a group of its own: Ctrl-C reaches the demo, which stops the boxes in order
+        procs[service.name] = proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, process_group=0)
+        if not wait_for_port(service.port, 30.0, proc):
+            print(f"plclab demo: {service.name} did not start (command: {' '.join(argv[2:])})")
+            return 1
+    print("\nplclab demo is running:")
+    for service in chosen:
+        print(f"  {service.name:8s} {service.look}")
+    print("Press Ctrl-C to stop.\n", flush=True)
+    deadline = None if args.duration is None else time.monotonic() + args.duration
+    while deadline is None or time.monotonic() < deadline:
+        for name, proc in procs.items():
+            if proc.poll() is not None:
+                print(f"plclab demo: {name} {how_it_ended(proc.returncode)}; stopping the rest")
+                return 1
+        time.sleep(0.2)
+    return 0
