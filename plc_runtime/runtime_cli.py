@@ -15,12 +15,23 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
+from plant_sim.iomodule import IOModule
 from plc_runtime.engine.runtime import Runtime, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import lockstep, realtime
 from plc_runtime.lang.diagnostics import CompileError
 from plc_runtime.loader import UnknownVariable
 from plc_runtime.project import Project, ProjectError, load_project
+from plc_runtime.sim_events import (
+    Action,
+    Event,
+    Events,
+    EventsError,
+    PushCart,
+    PushRod,
+    SetVariables,
+    load_events,
+)
 
 Closer = Callable[[], None]
 FROZEN_S = 1.0  # the tag server stops answering when the scan has not published for this long
@@ -47,13 +58,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run a project's program and its rig in lockstep on a virtual clock, writing a trajectory",
         description="Lockstep: the program scans on a virtual clock against the simulated rig in the same "
         "process (deterministic, faster than real time). "
-        "CSV columns: time_s, x_m, theta_rad, u_volts, setpoint.",
+        "CSV columns: time_s, x_m, theta_rad, u_volts, setpoint, event.",
     )
     sim.add_argument("--project", type=Path, required=True, metavar="FILE", help="project file (.toml)")
     sim.add_argument("--duration", type=float, required=True, metavar="S", help="simulated seconds")
     sim.add_argument("--theta0-deg", type=float, metavar="D", help="initial rod angle (0 upright)")
     sim.add_argument(
         "--csv", type=Path, metavar="OUT", help="write the trajectory, one row per I/O-task scan"
+    )
+    sim.add_argument(
+        "--events",
+        type=Path,
+        metavar="FILE",
+        help="scripted rod pushes, cart pushes and variable writes at simulated times (.json or .toml, "
+        "docs/engine.md)",
     )
     sim.set_defaults(handler=run_sim)
 
@@ -65,8 +83,9 @@ def run_sim(args: argparse.Namespace) -> int:
     overrides = {} if args.theta0_deg is None else {"initial": {"theta0_deg": args.theta0_deg}}
     try:
         project = load_project(args.project)
+        script = load_events(args.events) if args.events is not None else Events(Path(), ())
         bench = lockstep(project, overrides)
-    except ProjectError as err:
+    except (ProjectError, EventsError) as err:
         print(err, file=sys.stderr)
         return 2
     except CompileError as err:
@@ -80,15 +99,26 @@ def run_sim(args: argparse.Namespace) -> int:
         except UnknownVariable as exc:
             print(f"{project.path}: sim.setpoint: {exc}", file=sys.stderr)
             return 2
+    end_us = runtime.status()["time_us"] + round(args.duration * 1e6)
+    try:
+        schedule = _schedule(script, runtime, end_us, args.duration)
+    except EventsError as err:
+        print(err, file=sys.stderr)
+        return 2
     rows: list[tuple] = []
 
     def record(time_us: int) -> None:
         sp = runtime.read(setpoint) if setpoint is not None else ""
-        rows.append((time_us / 1e6, plant.x, plant.theta, plant.volts, sp))
+        happened = "; ".join(str(e.action) for e in schedule.get(time_us, ()))
+        rows.append((time_us / 1e6, plant.x, plant.theta, plant.volts, sp, happened))
 
     runtime.start()
     try:
-        runtime.run_for(args.duration, on_scan=record)
+        for at_us, events in schedule.items():
+            runtime.run_for((at_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
+            for event in events:
+                _apply(event.action, runtime, bench.plant.io)
+        runtime.run_for((end_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
         state = runtime.state
     finally:
         runtime.close()
@@ -96,7 +126,7 @@ def run_sim(args: argparse.Namespace) -> int:
         try:
             with open(args.csv, "w", newline="", encoding="utf-8") as f:
                 writer = csv.writer(f)
-                writer.writerow(["time_s", "x_m", "theta_rad", "u_volts", "setpoint"])
+                writer.writerow(["time_s", "x_m", "theta_rad", "u_volts", "setpoint", "event"])
                 writer.writerows(rows)
         except OSError as exc:
             print(f"plclab sim: cannot write {args.csv}: {exc.strerror or exc}", file=sys.stderr)
@@ -104,12 +134,54 @@ def run_sim(args: argparse.Namespace) -> int:
     print(
         f"sim: {args.duration:g} s of {project.name} on rig {project.sim.rig}; final x = {plant.x:+.4f} m, "
         f"theta = {math.degrees(plant.theta):+.2f} deg; PLC {state.value}"
+        + (f"; {len(script.events)} events" if script.events else "")
         + (f" ({args.csv}: {len(rows)} rows)" if args.csv else "")
     )
     if state is State.FAULT:
         print(str(runtime.fault), file=sys.stderr)
         return 1
     return 0
+
+
+def _schedule(script: Events, runtime: Runtime, end_us: int, duration_s: float) -> dict[int, list[Event]]:
+    """The events by the time of the I/O-task scan they happen at: the first at or after their time.
+
+    Each variable is checked against the program here, so a mistake stops the run before it starts."""
+    status = runtime.status()
+    interval = status["tasks"][status["io_task"]]["interval_us"]
+    start = status["time_us"]
+    schedule: dict[int, list[Event]] = {}
+    for event in script.events:
+        where = f"{script.path}: {event.where}"
+        if isinstance(event.action, SetVariables):
+            for name, value in event.action.values:
+                try:
+                    runtime.check_write(name, value)
+                except (UnknownVariable, ValueError) as exc:
+                    raise EventsError(f"{where}.set.{name}: {exc}") from None
+        at_us = start + -(-round(event.time_s * 1e6) // interval) * interval
+        if at_us >= end_us:
+            raise EventsError(
+                f"{where}.time_s: {event.time_s:g} s is after the last scan of the run "
+                f"(--duration {duration_s:g} s)"
+            )
+        schedule.setdefault(at_us, []).append(event)
+    return schedule
+
+
+def _apply(action: Action, runtime: Runtime, io: IOModule) -> None:
+    """What the HMI's operator panel does: the push size into the rig's register, then its trigger coil
+    (acted on at the rig's next step); a variable write, applied at the start of this scan."""
+    if isinstance(action, PushRod):
+        io.write_value("rod_push_rate", round(action.rate * 1000))
+        io.write_value("push_rod", True)
+    elif isinstance(action, PushCart):
+        io.write_value("cart_push_force", round(action.force * 1000))
+        io.write_value("cart_push_duration", round(action.duration * 1000))
+        io.write_value("push_cart", True)
+    else:
+        for name, value in action.values:
+            runtime.write(name, value)
 
 
 def run_runtime(args: argparse.Namespace) -> int:

@@ -418,6 +418,10 @@ class Runtime:
         """Check now (UnknownVariable / ValueError), apply at the start of the next scan."""
         self._writes.append(self._checked(path, value))
 
+    def check_write(self, path: str, value: Any) -> None:
+        """Raise what write() would (UnknownVariable / ValueError) without writing: a script checked first."""
+        self._checked(path, value)
+
     def force(self, path: str, value: Any) -> None:
         """Hold a variable at `value` (before and after the programs run) until released."""
         path, value = self._checked(path, value)

@@ -25,7 +25,7 @@ def test_sim_writes_the_trajectory(run_plclab, tmp_path):
     assert result.returncode == 0, result.stderr
     assert "PLC RUN" in result.stdout and "200 rows" in result.stdout
     rows = list(csv.reader(out.open()))
-    assert rows[0] == ["time_s", "x_m", "theta_rad", "u_volts", "setpoint"]
+    assert rows[0] == ["time_s", "x_m", "theta_rad", "u_volts", "setpoint", "event"]
     assert float(rows[1][0]) == 0.0 and abs(float(rows[1][2]) - 0.0698) < 1e-3 and float(rows[-1][0]) == 0.995
     assert abs(float(rows[-1][2])) < 0.02  # balanced
 
