@@ -262,6 +262,10 @@ def create_app(hmi: Hmi) -> FastAPI:
             raise HTTPException(503, "no rig is connected: start the HMI with --plant HOST:PORT")
         return hmi.rig
 
+    @app.get("/api/rig/push")
+    async def push_presets(_: Viewer) -> dict[str, Any]:
+        return dataclasses.asdict(hmi.settings.config.push)
+
     @app.post("/api/rig/push")
     async def push(body: PushIn, session: Operator) -> dict[str, Any]:
         if body.size is not None and abs(body.size) > RIG_LIMIT:

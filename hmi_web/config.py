@@ -68,6 +68,16 @@ class Mimic:
     fell_deg: float  # without a rod-fell tag, the rod is drawn fallen beyond this angle
 
 
+@dataclass(frozen=True)
+class Push:
+    """The operator panel's rod pushes, and the envelope of the controller they were chosen from."""
+
+    rod: float = 1.0  # rad/s: the "Push rod" field's value when the page opens
+    hard: float = 5.0  # rad/s: "Hard push", with the sign of the field: meant to knock the rod over
+    survives_rod: float | None = None  # rad/s: the largest push the controller recovers from (shown)
+    survives_theta0: float | None = None  # deg: the largest start angle it catches (shown)
+
+
 # Per-rig defaults, from plant_sim/rigs/*.toml (hmi_web does not import plant_sim; a test compares).
 MIMIC_RIGS = {
     # x_stop 0.16 m, the program trips at +-15 cm, v_max 10 V; rod 50.4 cm as measured (S1 sec. 4.1:
@@ -89,6 +99,7 @@ class Config:
     memory_s: float = 300.0
     idle_min: float = 30.0
     mimic: Mimic = MIMIC_RIGS[DEFAULT_RIG]
+    push: Push = Push()
     display: dict[str, Display] = field(default_factory=dict)
     alarms: tuple[AlarmDef, ...] = ()
 
@@ -98,6 +109,13 @@ _SECTIONS = {
     "historian": {"retention_h": (int, float), "memory_s": (int, float)},
     "session": {"idle_min": (int, float)},
 }
+_PUSH_KEYS = {
+    "rod": (int, float),
+    "hard": (int, float),
+    "survives_rod": (int, float),
+    "survives_theta0": (int, float),
+}
+PUSH_LIMIT = 32.767  # rad/s: the rig's push register is signed 16-bit thousandths
 _MIMIC_KEYS = {
     "rig": str,
     "rail_cm": (int, float),
@@ -150,7 +168,7 @@ def load_config(path: Path | None = None, rig: str | None = None) -> Config:
 
 
 def parse_config(data: dict[str, Any], where: str, rig: str | None = None) -> Config:
-    known = {*_SECTIONS, "mimic", "display", "alarms"}
+    known = {*_SECTIONS, "mimic", "push", "display", "alarms"}
     for key in data:
         if key not in known:
             raise ConfigError(f"{where}: unknown section [{key}] (sections: {', '.join(sorted(known))})")
@@ -162,6 +180,9 @@ def parse_config(data: dict[str, Any], where: str, rig: str | None = None) -> Co
     if not 1 <= flat.get("idle_min", 30.0) <= MAX_IDLE_MIN:
         raise ConfigError(f"{where}: [session] idle_min must be within 1..{MAX_IDLE_MIN} (minutes)")
     mimic = parse_mimic(data.get("mimic", {}), f"{where}: [mimic]", rig)
+    push = Push(**_checked(data.get("push", {}), _PUSH_KEYS, f"{where}: [push]"))
+    if not (abs(push.rod) <= PUSH_LIMIT and abs(push.hard) <= PUSH_LIMIT):
+        raise ConfigError(f"{where}: [push] rod and hard must be within -{PUSH_LIMIT}..{PUSH_LIMIT} rad/s")
     display = {}
     for name, table in data.get("display", {}).items():
         values = _checked(table, _DISPLAY_KEYS, f'{where}: [display."{name}"]')
@@ -185,7 +206,7 @@ def parse_config(data: dict[str, Any], where: str, rig: str | None = None) -> Co
         if alarm.severity and alarm.severity not in SEVERITIES:
             raise ConfigError(f"{here} ({alarm.name}): severity must be one of {', '.join(SEVERITIES)}")
         alarms.append(alarm)
-    return Config(mimic=mimic, display=display, alarms=tuple(alarms), **flat)
+    return Config(mimic=mimic, push=push, display=display, alarms=tuple(alarms), **flat)
 
 
 def parse_mimic(table: Any, where: str, rig: str | None = None) -> Mimic:

@@ -19,6 +19,7 @@ from plc_runtime.project import Retain, load_project
 ROOT = Path(__file__).resolve().parents[2]
 PROGRAM = ROOT / "ladder_programs" / "silva2013.st"
 PROJECT = ROOT / "ladder_programs" / "silva2013.toml"
+LADDER_PROJECT = ROOT / "ladder_programs" / "silva2013_ladder.toml"  # the same bench, silva2013.ld
 PREFIX = "pendulum."  # the program instance of CONFIGURATION BENCH
 _APP = None
 
@@ -47,12 +48,12 @@ class Trace:
 
 
 class Rig:
-    """The project's lockstep bench; `theta0_deg` and `overrides` go on top of its [sim.plant]."""
+    """The lockstep bench of the project at `path`; `theta0_deg` and `overrides` go over its [sim.plant]."""
 
-    def __init__(self, theta0_deg: float = 0.0, overrides: dict | None = None) -> None:
+    def __init__(self, theta0_deg: float = 0.0, overrides: dict | None = None, path: Path = PROJECT) -> None:
         # No retain file in the repo, and a scan budget for a loaded machine: the engine's watchdog
         # is wall-clock time even in lockstep, where it would fault a deterministic run.
-        project = dataclasses.replace(load_project(PROJECT), retain=Retain(None), watchdog_factor=1000.0)
+        project = dataclasses.replace(load_project(path), retain=Retain(None), watchdog_factor=1000.0)
         bench = lockstep(project, {"initial": {"theta0_deg": theta0_deg}, **(overrides or {})})
         self.runtime = bench.runtime
         self.device = bench.plant

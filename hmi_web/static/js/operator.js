@@ -1,7 +1,7 @@
 // Operator panel: start/stop of the loop, the set-point (mode, base, amplitude, period), and the
 // instructor's actions on the rig (push the rod or the cart, reset the rig upright).
 
-import { post } from "./api.js";
+import { get, post } from "./api.js";
 import { OPERATOR } from "./bindings.js";
 import * as catalog from "./catalog.js";
 import { action, h } from "./dom.js";
@@ -51,12 +51,14 @@ export function mountOperator(root) {
   const spUnit = h("span", { class: "dim" });
 
   // ---- rig ----
+  // The push sizes and the controller's envelope: GET /api/rig/push, the HMI configuration's [push].
+  const presets = { hard: 0 };
   const rodSize = h("input", {
     id: "rig-rod-size",
-    value: "1.0",
     style: "width: 64px",
     "aria-label": "rod push, rad/s",
   });
+  const envelope = h("p", { class: "dim", id: "rig-envelope" });
   const cartSize = h("input", {
     id: "rig-cart-size",
     value: "2.0",
@@ -134,9 +136,18 @@ export function mountOperator(root) {
           h("span", { class: "dim" }, "rad/s"),
           rigAction("Push rod", "rig-push-rod", () => pushRod(number(rodSize, "rod push"))),
         ),
-        rigAction("Hard push", "rig-push-hard", () => pushRod(5 * Math.sign(number(rodSize, "rod push") || 1)), {
-          class: "danger",
-        }),
+        rigAction(
+          "Hard push",
+          "rig-push-hard",
+          () => {
+            if (!presets.hard) throw new Error("Hard push: the push presets have not arrived yet");
+            return pushRod(presets.hard * Math.sign(number(rodSize, "rod push") || 1));
+          },
+          { class: "danger" },
+        ),
+        h("span", {}),
+        envelope,
+        h("span", {}),
         h("label", {}, "Push the cart"),
         h(
           "div",
@@ -210,6 +221,18 @@ export function mountOperator(root) {
     runLamp.classList.toggle("bad", !running || running.q !== "good");
   };
 
+  get("/api/rig/push").then(
+    (p) => {
+      Object.assign(presets, p);
+      rodSize.value = String(p.rod);
+      const known = p.survives_rod !== null && p.survives_theta0 !== null;
+      const hard = `Hard push: ${p.hard} rad/s.`;
+      envelope.textContent = known
+        ? `Survives rod pushes up to ${p.survives_rod} rad/s, start angles up to ${p.survives_theta0} deg. ${hard}`
+        : hard;
+    },
+    (err) => (envelope.textContent = `Push presets: ${err.message}`),
+  );
   catalog.onLoad(resolve);
   live.on("tags", () => {
     if (!root.hidden) update();
