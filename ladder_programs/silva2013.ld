@@ -11,7 +11,7 @@
 
 TYPE
     SETPOINT_MODE : (SP_HOLD, SP_STEP, SP_SINE);
-    STOP_CAUSE : (STOP_NONE, STOP_OPERATOR, STOP_CART_LIMIT, STOP_ROD_LIMIT, STOP_SCAN_GAP);
+    STOP_CAUSE : (STOP_NONE, STOP_OPERATOR, STOP_CART_LIMIT, STOP_ROD_LIMIT, STOP_SCAN_GAP, STOP_COMM_LOSS);
 END_TYPE
 
 PROGRAM SILVA2013
@@ -189,6 +189,9 @@ XIC(bob1) TON(Retardo1, PT := pre1, ET => efe1) OTE(bob2);
 
 (* why the loop opened, for the HMI *)
 XIC(WasRunning) XIO(bob1) [[LES(IN_Carro_Analogical, 2700) ,GRT(IN_Carro_Analogical, 9000) ] MOV(STOP_CART_LIMIT, StopCause) ,GEQ(IN_Carro_Analogical, 2700) LEQ(IN_Carro_Analogical, 9000) MOV(STOP_ROD_LIMIT, StopCause) ];
+
+(* both pots at 0 at once is no position of the rig: the I/O is lost (its inputs read 0), not the cart limit *)
+XIC(WasRunning) XIO(bob1) EQU(IN_Carro_Analogical, 0) EQU(IN_Haste_Analogica, 0) MOV(STOP_COMM_LOSS, StopCause);
 
 (* drive enable: off when stopped or tripped (the drive then applies 0 V) *)
 XIC(bob1) OTE(Running) OTE(DriveEnable);

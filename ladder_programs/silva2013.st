@@ -30,7 +30,7 @@
 
 TYPE
     SETPOINT_MODE : (SP_HOLD, SP_STEP, SP_SINE);
-    STOP_CAUSE : (STOP_NONE, STOP_OPERATOR, STOP_CART_LIMIT, STOP_ROD_LIMIT, STOP_SCAN_GAP);
+    STOP_CAUSE : (STOP_NONE, STOP_OPERATOR, STOP_CART_LIMIT, STOP_ROD_LIMIT, STOP_SCAN_GAP, STOP_COMM_LOSS);
 END_TYPE
 
 PROGRAM SILVA2013
@@ -216,9 +216,14 @@ PT :=pre1 (*TIME*),
 Q =>bob2(*BOOL*),
 ET =>efe1 (*TIME*));
 
-(* ---- why the loop opened, for the HMI ---- *)
+(* ---- why the loop opened, for the HMI ----
+   A lost device's inputs read 0 (docs/project-file.md, comm loss), which would look like the cart
+   beyond its -15 cm limit; but the rail's end stops keep the cart pot above 2400 counts, so both
+   pots at 0 at once is no position of the rig: the I/O is lost. *)
 IF WasRunning AND NOT bob1 THEN
-    IF IN_Carro_Analogical < 2700 OR IN_Carro_Analogical > 9000 THEN
+    IF IN_Carro_Analogical = 0 AND IN_Haste_Analogica = 0 THEN
+        StopCause := STOP_COMM_LOSS;
+    ELSIF IN_Carro_Analogical < 2700 OR IN_Carro_Analogical > 9000 THEN
         StopCause := STOP_CART_LIMIT;
     ELSE
         StopCause := STOP_ROD_LIMIT;

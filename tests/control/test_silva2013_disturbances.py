@@ -1,4 +1,4 @@
-"""The shipped silva2013 programs (ST and ladder) under the operator panel's pushes.
+"""The shipped silva2013 programs (ST and ladder) under the operator panel's pushes and a lost I/O.
 
 The pushes are replayed with the real `plclab sim --events` in lockstep, with the sizes the panel
 offers (hmi_web/default.toml [push], served to the panel by GET /api/rig/push): the default "Push
@@ -57,6 +57,24 @@ def test_the_panels_hard_push_trips_the_loop(run_plclab, tmp_path, project):
     after = [r for r in rows if r["time_s"] >= 10.0]
     assert any(abs(r["x_m"]) > TRAVEL or abs(r["theta_rad"]) > FELL for r in after)
     assert {r["u_volts"] for r in after[-50:]} == {0.0}  # the loop is open: the drive is off
+
+
+@PROJECTS
+def test_a_lost_io_opens_the_loop_with_its_own_cause(make_rig, project):
+    """A lost device's inputs read 0 (docs/project-file.md): both pots at 0, which no cart on the rail
+    reads. That is comm loss, not the cart limit that a cart pot reading 0 alone still is."""
+    for pots, cause in ((("IN_Carro_Analogical", "IN_Haste_Analogica"), "STOP_COMM_LOSS"),
+                        (("IN_Carro_Analogical",), "STOP_CART_LIMIT")):  # fmt: skip
+        rig = make_rig(theta0_deg=2.0, path=project)
+        rig.run(3.0)
+        assert rig.read("Running") and rig.read("StopCause") == "STOP_NONE"
+        for pot in pots:
+            rig.force(pot, 0)  # the inputs as the scan sees them after comm loss
+        rig.scan()
+        assert not rig.read("bob1") and rig.read("motor") == 0 and not rig.read("DriveEnable")
+        assert rig.read("StopCause") == cause
+        rig.run(0.5)  # still lost: the cause stays
+        assert rig.read("StopCause") == cause
 
 
 def test_the_default_push_keeps_a_margin_to_the_envelope_and_the_hard_push_lies_beyond_it():
