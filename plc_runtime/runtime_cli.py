@@ -15,6 +15,7 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
+from plc_runtime.engine.deploys import DeployStore
 from plc_runtime.engine.runtime import Runtime, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import lockstep, realtime
@@ -120,7 +121,7 @@ def run_runtime(args: argparse.Namespace) -> int:
             project = project.with_device_address(name, host, port)
         if args.host:
             project = project.with_host(args.host)
-        runtime = realtime(project)
+        runtime = realtime(project, DeployStore(project.state, project.path.parent))
     except ProjectError as err:
         print(err, file=sys.stderr)
         return 2
@@ -150,8 +151,10 @@ def run_runtime(args: argparse.Namespace) -> int:
     if not args.stopped:
         runtime.start()
     tasks = ", ".join(f"{n} every {t.interval_us / 1000:g} ms" for n, t in runtime.stats().items())
+    booted = runtime.boot_status()["message"]
     print(
-        f"runtime: {project.name} ({runtime.status()['program']}) {runtime.state.value}; tasks: {tasks}",
+        f"runtime: {project.name} ({runtime.status()['program']}) {runtime.state.value}; tasks: {tasks}; "
+        f"booted {booted}",
         flush=True,
     )
     stop.wait()
@@ -184,6 +187,8 @@ def _print_event(event: dict) -> None:
             print(
                 f"runtime: deployed; kept {len(event['kept'])}, reset {event['reset'] or 'none'}", flush=True
             )
+            for warning in event["warnings"]:
+                print(f"warning: {warning}", file=sys.stderr, flush=True)
         else:
             for d in event["diagnostics"]:
                 print(

@@ -1,9 +1,10 @@
 """A compiled, instantiated program as the engine runs it: tasks, bindings, and online change.
 
 `transfer` moves state from a running instance to a newly compiled one: every variable whose
-name and printed IEC type are the same in both keeps its value. Library function blocks (TON,
-PID, ...) are the same Python class in both, so their objects move whole, hidden state included;
-user function blocks and structures are walked member by member.
+path (program instance and name; a program run without a CONFIGURATION names its variables alone,
+so renaming its PROGRAM keeps them) and printed IEC type are the same in both keeps its value.
+Library function blocks (TON, PID, ...) are the same Python class in both, so their objects move
+whole, hidden state included; user function blocks and structures are walked member by member.
 """
 
 from __future__ import annotations
@@ -109,7 +110,8 @@ def _containers(instance: Instance) -> dict[str, tuple[str, Any, dict[str, Type]
             for v in instance.program_types[name].vars.values()
             if v.section not in ("VAR_EXTERNAL", "VAR_TEMP", "RETURN") and not v.constant
         }
-        out[f"program {name}"] = ("" if instance.relative else f"{name}.", obj, own)
+        prefix = "" if instance.relative else f"{name}."
+        out[f"program {prefix}"] = (prefix, obj, own)  # by instance path: a renamed PROGRAM type keeps it
     return out
 
 

@@ -1,9 +1,14 @@
 """RETAIN variables on disk: one JSON file, replaced atomically so a kill never leaves half of it.
 
+A value's identity is what a PLC keeps: the variable's path in the running instance (the program
+instance and the variable, `pendulum.Setpoint`; a program run without a CONFIGURATION names its
+variables alone) and its IEC type. The name of the PROGRAM type or of the CONFIGURATION is not part
+of it, so renaming a POU keeps its values and a changed type resets only that variable.
+
 A save writes a temporary file beside the target, fsyncs it, renames it over the target and
 fsyncs the directory: after a crash the file is the previous save or the new one, never a mix.
-A load that finds a corrupt file, or entries whose type no longer matches, reports them and
-restores only what still fits.
+Each snapshot carries the wall-clock time it was taken, so the runtime can restore the newer of
+the periodic file and the snapshot kept with the last deploy (plc_runtime/engine/deploys.py).
 """
 
 from __future__ import annotations
@@ -18,22 +23,51 @@ from typing import Any
 FORMAT = 1
 
 
+@dataclass(frozen=True)
+class Snapshot:
+    """RETAIN values at one moment: {path: (IEC type, value)}, taken at `time` (epoch s)."""
+
+    time: float
+    values: dict[str, tuple[str, Any]]
+
+
 @dataclass
 class RetainLoad:
     values: dict[str, Any] = field(default_factory=dict)  # path -> value, types already matched
     problems: list[str] = field(default_factory=list)
 
 
-def save(path: Path, program: str, values: dict[str, tuple[str, Any]]) -> None:
-    """Write {path: (type, value)} atomically (temp file, fsync, rename, fsync of the directory)."""
-    body = {
+def to_json(snapshot: Snapshot) -> dict[str, Any]:
+    return {
         "format": FORMAT,
-        "program": program,
-        "variables": {k: {"type": t, "value": v} for k, (t, v) in values.items()},
+        "saved_at": snapshot.time,
+        "variables": {k: {"type": t, "value": v} for k, (t, v) in snapshot.values.items()},
     }
+
+
+def from_json(body: Any) -> Snapshot:
+    """The snapshot of a decoded body; ValueError when it is not one (a file without `saved_at`,
+    written before snapshots were timed, counts as the oldest)."""
+    if not isinstance(body, dict) or body.get("format") != FORMAT:
+        raise ValueError("unknown format")
+    if not isinstance(body.get("variables"), dict):
+        raise ValueError("no variables")
+    saved_at = body.get("saved_at", 0.0)
+    if not isinstance(saved_at, int | float):
+        raise ValueError("saved_at is not a time")
+    values = {}
+    for name, entry in body["variables"].items():
+        if not isinstance(entry, dict) or "value" not in entry:
+            raise ValueError(f"entry {name} has no value")
+        values[name] = (entry.get("type"), entry["value"])
+    return Snapshot(float(saved_at), values)
+
+
+def save(path: Path, snapshot: Snapshot) -> None:
+    """Write the snapshot atomically (temp file, fsync, rename, fsync of the directory)."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(body, f)
+        json.dump(to_json(snapshot), f)
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
@@ -44,30 +78,21 @@ def save(path: Path, program: str, values: dict[str, tuple[str, Any]]) -> None:
         os.close(dir_fd)
 
 
-def load(path: Path, program: str, types: dict[str, str]) -> RetainLoad:
-    """The saved values whose path and type match `types` (path -> IEC type); the rest is reported.
-    A file saved by another program is reported and ignored as a whole."""
-    result = RetainLoad()
+def load(path: Path, problems: list[str]) -> Snapshot | None:
+    """The file's snapshot; None when there is none, or (reported in `problems`) when it is corrupt."""
     if not path.exists():
-        return result
+        return None
     try:
-        body = json.loads(path.read_text(encoding="utf-8"))
-        if body.get("format") != FORMAT or not isinstance(body.get("variables"), dict):
-            raise ValueError("unknown format")
-        entries = body["variables"]
-    except (OSError, ValueError, AttributeError) as exc:
-        result.problems.append(
-            f"retain file {path} is unreadable or corrupt ({exc}); starting from initial values"
-        )
-        return result
-    if body.get("program") != program:
-        result.problems.append(
-            f"retain file {path} was saved by program {body.get('program')!r}, not {program!r}; "
-            "starting from initial values"
-        )
-        return result
-    for name, entry in entries.items():
-        saved = entry.get("type") if isinstance(entry, dict) else None
+        return from_json(json.loads(path.read_text(encoding="utf-8")))
+    except (OSError, ValueError) as exc:
+        problems.append(f"retain file {path} is unreadable or corrupt ({exc}); starting from initial values")
+        return None
+
+
+def match(snapshot: Snapshot, types: dict[str, str]) -> RetainLoad:
+    """The saved values whose path and type match `types` (path -> IEC type); the rest is reported."""
+    result = RetainLoad()
+    for name, (saved, value) in snapshot.values.items():
         if name not in types:
             result.problems.append(
                 f"retain: {name} is no longer a RETAIN variable; its saved value is ignored"
@@ -75,12 +100,8 @@ def load(path: Path, program: str, types: dict[str, str]) -> RetainLoad:
         elif saved != types[name]:
             result.problems.append(f"retain: {name} was saved as {saved} but is now {types[name]}; reset")
         else:
-            result.values[name] = entry["value"]
+            result.values[name] = value
     return result
-
-
-# What a save writes: the program's name and its {path: (type, value)}.
-Snapshot = tuple[str, dict[str, tuple[str, Any]]]
 
 
 class RetainWriter:
@@ -123,7 +144,7 @@ class RetainWriter:
 
     def _write(self, snapshot: Snapshot) -> None:
         try:
-            save(self.path, *snapshot)
+            save(self.path, snapshot)
             self.error = ""
         except OSError as exc:
             self.error = f"retain file {self.path} cannot be written: {exc.strerror or exc}"

@@ -26,18 +26,19 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from enum import StrEnum
 from functools import partial
 from typing import Any
 
 from plc_runtime.engine import program as programs
 from plc_runtime.engine import retain as retain_store
+from plc_runtime.engine.deploys import Deployed, DeployStore, DeployStoreError, file_name
 from plc_runtime.engine.hooks import STATUS, Driver, Publisher
 from plc_runtime.engine.image import SIZES, ProcessImage, check_address, codec, copy_in, copy_out
 from plc_runtime.engine.stats import StatsRecorder, TaskStats
 from plc_runtime.engine.watchdog import ScanWatchdog
-from plc_runtime.lang.diagnostics import CompileError, Diagnostic
+from plc_runtime.lang.diagnostics import CompileError, Diagnostic, format_diagnostic
 from plc_runtime.lang.library import ScanClock
 from plc_runtime.lang.model import Location
 from plc_runtime.lang.runtime import PlcFault
@@ -116,7 +117,8 @@ class Runtime:
 
     Drivers, added with `add_driver` before `start`, move the process image to the field devices
     (plc_runtime.io.setup builds them from the project); `advance(dt_s)`, lockstep only, moves the
-    simulated world forward before each scan.
+    simulated world forward before each scan. With `deploys`, every accepted deploy is kept there
+    and the runtime boots the last one while the program files on disk are as it found them.
     Raises CompileError when the program does not compile or `run` names nothing in it.
     """
 
@@ -126,6 +128,7 @@ class Runtime:
         *,
         lockstep: bool = False,
         advance: Callable[[float], None] | None = None,
+        deploys: DeployStore | None = None,
     ) -> None:
         self.project = project
         self.lockstep = lockstep
@@ -152,8 +155,10 @@ class Runtime:
         self._t0_ns = time.perf_counter_ns()
         self._world_us = 0
         self._now_us = 0
-        self._sources = read_sources(project.programs)
-        self._loaded = self._load(self._sources)
+        self._deploys = deploys
+        self.booted: Deployed | None = None  # the deploy booted; None: the program files
+        self._kept_retain: retain_store.Snapshot | None = None  # the last deploy's RETAIN values
+        self._sources, self._loaded = self._boot(read_sources(project.programs))
         self._tasks: list[_Task] = []
         self._watchdog: ScanWatchdog | None = None  # threads start in open()
         self._retain_writer: retain_store.RetainWriter | None = None
@@ -242,6 +247,7 @@ class Runtime:
             "mode": "lockstep" if self.lockstep else "realtime",
             "scheduling": self.scheduling,
             "program": self._loaded.instance.name,
+            "booted": self.boot_status(),
             "time_us": self._now_us,
             "generation": self.generation,
             "tasks": {
@@ -256,6 +262,16 @@ class Runtime:
             "devices": self.devices(),
             "forced": len(self._forces),
             "warnings": self.warnings,
+        }
+
+    def boot_status(self) -> dict[str, Any]:
+        """Which program the runtime booted: the last deploy (its time and generation) or the files."""
+        deployed = self.booted
+        return {
+            "source": "files" if deployed is None else "deploy",
+            "time": None if deployed is None else deployed.time,
+            "generation": None if deployed is None else deployed.generation,
+            "message": "the program files" if deployed is None else str(deployed),
         }
 
     def stats(self) -> dict[str, TaskStats]:
@@ -323,6 +339,7 @@ class Runtime:
         Files not given keep their running text. On errors nothing changes and the report lists them.
         """
         with self._deploy_lock:
+            disk = self._deploys.disk(self._sources) if self._deploys is not None else {}  # started from
             merged = {**self._sources, **sources}
             try:
                 loaded = self._load(merged)
@@ -333,10 +350,59 @@ class Runtime:
                     kept, reset = programs.transfer(self._loaded.instance, loaded.instance)
                     self._swap(loaded)
                     self._sources = merged
-                report = DeployReport(True, [], kept, reset, loaded.warnings)
+                    snapshot = self._retain_snapshot()  # the values at the swap
+                    deployed = Deployed(snapshot.time, self.generation, merged, disk, snapshot)
+                not_kept = self._keep(deployed)
+                report = DeployReport(True, [], kept, reset, [*loaded.warnings, *not_kept])
         self._emit({"event": "deploy", "ok": report.ok, "kept": report.kept, "reset": report.reset,
+                    "warnings": report.warnings,
                     "diagnostics": [asdict(d) for d in report.diagnostics]})  # fmt: skip
         return report
+
+    def _keep(self, deployed: Deployed) -> list[str]:
+        """Persist an accepted deploy (outside the scan lock: the disk never delays a scan); the
+        warning when it cannot be kept. The running program is the deployed one either way."""
+        if self._deploys is None:
+            return []
+        try:
+            self._deploys.save(deployed)
+        except OSError as exc:
+            return [
+                f"the deploy runs but is not kept for a restart ({exc.strerror or exc}); "
+                "a restart boots the previous deploy or the program files"
+            ]
+        self._kept_retain = deployed.retain
+        return []
+
+    def _boot(self, files: dict[str, str]) -> tuple[dict[str, str], programs.Loaded]:
+        """The sources to run at start and their program: the last deploy while the program files
+        on disk are those it started from and it still compiles, else the files (and why, noted)."""
+        store = self._deploys
+        last = None
+        if store is not None:
+            try:
+                last = store.load()
+            except DeployStoreError as exc:
+                self._note(f"booted the program files: {exc}")
+        if last is None:
+            return files, self._load(files)
+        self._kept_retain = last.retain
+        if set(last.sources) != set(files) or last.disk != store.disk(files):
+            self._note(
+                f"booted the program files: they changed since {last}, which is kept until the next deploy"
+            )
+            return files, self._load(files)
+        try:
+            loaded = self._load(last.sources)
+        except CompileError as err:
+            first = err.diagnostics[0]
+            where = format_diagnostic(replace(first, path=file_name(first.path, self.project.path.parent)))
+            more = f" and {len(err.diagnostics) - 1} more errors" if len(err.diagnostics) > 1 else ""
+            self._note(f"booted the program files: {last} no longer compiles ({where}{more})")
+            return files, self._load(files)
+        self.booted = last
+        self.generation = last.generation
+        return dict(last.sources), loaded
 
     def _load(self, sources: Mapping[str, str]) -> programs.Loaded:
         """Compile and instantiate; a `run` naming nothing is reported like a compile error."""
@@ -743,8 +809,7 @@ class Runtime:
         return {path: (t, instance.read(path)) for path, t in self._retain_types().items()}
 
     def _retain_snapshot(self) -> retain_store.Snapshot:
-        """What a save writes: named after the program running now (a deploy may have renamed it)."""
-        return self._loaded.instance.name, self._retain_values()
+        return retain_store.Snapshot(time.time(), self._retain_values())
 
     def _save_retain(self) -> None:
         if self._retain_writer is None:
@@ -754,14 +819,21 @@ class Runtime:
             self._note(self._retain_writer.error)
 
     def _restore_file(self) -> None:
+        """RETAIN values from the newer of the [retain] file and the last deploy's snapshot."""
         if self.project.retain.file is None:
             return
-        result = retain_store.load(self.project.retain.file, self._loaded.instance.name, self._retain_types())
-        self._restore({k: (None, v) for k, v in result.values.items()})
-        if result.problems:
-            for problem in result.problems:
+        problems: list[str] = []
+        saved = retain_store.load(self.project.retain.file, problems)
+        snapshots = [s for s in (saved, self._kept_retain) if s is not None]
+        newest = max(snapshots, key=lambda s: s.time, default=None)
+        if newest is not None:
+            result = retain_store.match(newest, self._retain_types())
+            self._restore({k: (None, v) for k, v in result.values.items()})
+            problems += result.problems
+        if problems:
+            for problem in problems:
                 self._note(problem)
-            self._emit({"event": "retain", "problems": result.problems})
+            self._emit({"event": "retain", "problems": problems})
 
     def _restore(self, values: Mapping[str, tuple[Any, Any]]) -> None:
         instance = self._loaded.instance

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from plant_sim.config import ConfigError, load_config
 from plant_sim.device import Device as PlantDevice
+from plc_runtime.engine.deploys import DeployStore
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.io.memory import MemoryDriver
 from plc_runtime.io.modbus import ModbusTcpDriver
@@ -25,9 +26,10 @@ class Lockstep:
     driver: MemoryDriver
 
 
-def realtime(project: Project) -> Runtime:
-    """The project's program driving every device of the project over Modbus TCP."""
-    runtime = Runtime(project)
+def realtime(project: Project, deploys: DeployStore | None = None) -> Runtime:
+    """The project's program driving every device of the project over Modbus TCP (with `deploys`,
+    booting the last deploy kept there and keeping each new one: docs/engine.md)."""
+    runtime = Runtime(project, deploys=deploys)
     priority = max(project.realtime_priority - 1, 0)  # the exchanges just below the scan thread
     for device in project.devices:
         runtime.add_driver(ModbusTcpDriver(device, runtime.image, priority))

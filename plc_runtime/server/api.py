@@ -22,7 +22,6 @@ from collections.abc import Awaitable, Callable, Iterator, Mapping
 from contextlib import contextmanager, suppress
 from dataclasses import replace
 from functools import partial
-from pathlib import Path
 from typing import Annotated, Any
 
 import anyio
@@ -33,6 +32,7 @@ from fastapi.responses import JSONResponse, Response
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from plc_runtime import __version__
+from plc_runtime.engine.deploys import file_name
 from plc_runtime.engine.hooks import STATUS
 from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
 from plc_runtime.engine.stats import TaskStats
@@ -65,7 +65,7 @@ class Programs:
 
     def __init__(self, runtime: Runtime) -> None:
         base = runtime.project.path.parent
-        self.keys = {_relative(key, base): key for key in runtime.sources()}
+        self.keys = {file_name(key, base): key for key in runtime.sources()}
         self.names = {key: name for name, key in self.keys.items()}
         self.errors: list[Diagnostic] = []
         runtime.subscribe(self._on_event)
@@ -532,13 +532,6 @@ def _json_value(value: Any) -> Any:
 def _norm(path: str) -> str:
     """A variable path as the runtime compares it: case and spaces do not matter."""
     return "".join(path.split()).upper()
-
-
-def _relative(key: str, base: Path) -> str:
-    try:
-        return Path(key).relative_to(base).as_posix()
-    except ValueError:
-        return key
 
 
 def _bearer(header: str | None) -> str | None:

@@ -67,16 +67,32 @@ class DeviceOut(BaseModel):
     last_error: str
 
 
+class BootOut(BaseModel):
+    """Which program the runtime booted (docs/engine.md, "The last deploy across restarts")."""
+
+    source: str = Field(description="deploy: the last deploy kept in the state directory; files: the "
+                        "program files", examples=["deploy", "files"])  # fmt: skip
+    time: float | None = Field(description="when that deploy was made, seconds since the epoch")
+    generation: int | None = Field(description="that deploy's generation", examples=[4])
+    message: str = Field(
+        examples=["the last deploy of 2026-12-16 21:50:03 (generation 4)", "the program files"]
+    )
+
+
 class StatusOut(BaseModel):
     state: str = Field(description="STOP, RUN or FAULT", examples=["RUN"])
     fault: FaultOut | None = Field(description="why the PLC is in FAULT; null otherwise")
     project: str = Field(examples=["silva2013"])
     program: str = Field(description="the running PROGRAM or CONFIGURATION", examples=["MAIN"])
+    booted: BootOut
     files: list[str] = Field(description="the program files (GET /api/programs/{path})")
     mode: str = Field(examples=["realtime", "lockstep"])
     scheduling: str = Field(examples=["SCHED_FIFO 50", "normal"])
     uptime_s: float = Field(description="scan-clock seconds since the runtime started (virtual in lockstep)")
-    generation: int = Field(description="successful deploys since start")
+    generation: int = Field(
+        description="program swaps (deploys, restarts) since start; a boot from the "
+        "last deploy starts from its generation"
+    )
     tasks: dict[str, TaskOut]
     io_task: str
     devices: dict[str, DeviceOut]

@@ -82,24 +82,26 @@ def test_a_retain_entry_whose_type_changed_is_reset(project, tmp_path):
     rt.close()
 
 
-def test_a_retain_file_of_another_program_is_reported_and_ignored(project, tmp_path):
+def test_retain_values_are_kept_by_path_and_type_whatever_the_program_is_called(project, tmp_path):
     p = project(SOURCE, BODY)
-    entries = {"TOTAL": {"type": "DINT", "value": 500}}
-    (tmp_path / "retain.json").write_text(json.dumps({"format": 1, "program": "MIXER", "variables": entries}))
+    entries = {"TOTAL": {"type": "DINT", "value": 500}, "LEVEL": {"type": "REAL", "value": 0.75}}
+    saved = {"format": 1, "saved_at": 1.0, "variables": entries}
+    (tmp_path / "retain.json").write_text(json.dumps({**saved, "program": "MIXER"}))  # the old format's name
     rt = run(p, 0.01)
-    assert rt.read("total") == 1  # the same name and type, but another program's value
-    assert any("saved by program 'MIXER', not 'MAIN'" in w for w in rt.warnings)
+    assert rt.read("total") == 501 and rt.read("level") == 0.75 and rt.warnings == []
     rt.close()
 
 
-def test_the_retain_file_names_the_program_that_ran_when_it_was_saved(project, tmp_path):
+def test_a_deploy_renaming_the_program_keeps_its_retain_values(project, tmp_path):
     p = project(SOURCE, BODY)
     rt = run(p, 0.1)
     path = next(iter(rt.sources()))
-    assert rt.deploy({path: SOURCE.replace("PROGRAM MAIN", "PROGRAM COUNTER")}).ok
+    report = rt.deploy({path: SOURCE.replace("PROGRAM MAIN", "PROGRAM COUNTER")})
+    assert report.ok and "TOTAL" in report.kept and report.reset == []
+    assert rt.read("total") == 10
     rt.run_for(0.1)
     rt.close()
-    assert json.loads((tmp_path / "retain.json").read_text())["program"] == "COUNTER"
+    assert json.loads((tmp_path / "retain.json").read_text())["variables"]["TOTAL"]["value"] == 20
 
 
 def test_retain_survives_kill_9_of_a_real_time_runtime(project, tmp_path):
