@@ -30,7 +30,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from plc_runtime.engine import retain
-from plc_runtime.statedir import open_state, write_private
+from plc_runtime.statedir import StateDirError, open_state, write_private
 
 FORMAT = 1
 MANIFEST = "manifest.json"
@@ -86,7 +86,15 @@ class DeployStore:
         return out
 
     def save(self, deployed: Deployed) -> None:
-        """Keep `deployed` as the last deploy, atomically; OSError (one sentence) when it cannot."""
+        """Keep `deployed` as the last deploy, atomically; StateDirError (one sentence) when it cannot."""
+        try:
+            self._save(deployed)
+        except StateDirError:
+            raise
+        except OSError as exc:
+            raise StateDirError(f"{self.directory}: {_reason(exc)}") from None
+
+    def _save(self, deployed: Deployed) -> None:
         open_state(self.state)
         open_state(self.directory)
         version = Path(tempfile.mkdtemp(prefix="v", dir=self.directory))  # 0700

@@ -53,6 +53,7 @@ from plc_runtime.loader import (
     read_sources,
 )
 from plc_runtime.project import Project
+from plc_runtime.statedir import StateDirError
 
 # Sleep until SPIN_S before a deadline, then spin: Linux sleeps overshoot by 0.1-0.5 ms.
 SPIN_S = 0.0003
@@ -366,9 +367,9 @@ class Runtime:
             return []
         try:
             self._deploys.save(deployed)
-        except OSError as exc:
+        except StateDirError as exc:
             return [
-                f"the deploy runs but is not kept for a restart ({exc.strerror or exc}); "
+                f"the deploy runs but is not kept for a restart ({exc}); "
                 "a restart boots the previous deploy or the program files"
             ]
         self._kept_retain = deployed.retain
