@@ -85,7 +85,7 @@ def load(path: Path, problems: list[str]) -> Snapshot | None:
     try:
         return from_json(json.loads(path.read_text(encoding="utf-8")))
     except (OSError, ValueError) as exc:
-        problems.append(f"retain file {path} is unreadable or corrupt ({exc}); starting from initial values")
+        problems.append(f"retain file {path} is unreadable or corrupt ({exc}); its values are ignored")
         return None
 
 

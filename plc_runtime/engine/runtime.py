@@ -372,7 +372,6 @@ class Runtime:
                 f"the deploy runs but is not kept for a restart ({exc}); "
                 "a restart boots the previous deploy or the program files"
             ]
-        self._kept_retain = deployed.retain
         return []
 
     def _boot(self, files: dict[str, str]) -> tuple[dict[str, str], programs.Loaded]:
