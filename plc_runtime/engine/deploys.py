@@ -140,7 +140,10 @@ class DeployStore:
             version = self.directory / _plain(body["version"])
             sources = {}
             for name, entry in body["files"].items():
-                data = (version / _plain_path(entry["stored"])).read_bytes()
+                try:
+                    data = (version / _plain_path(entry["stored"])).read_bytes()
+                except OSError as exc:
+                    raise self._damaged(f"{name} cannot be read: {_reason(exc)}") from None
                 if sha256(data) != entry["sha256"]:
                     raise self._damaged(f"{name} does not match its SHA-256")
                 sources[self._key(name)] = data.decode("utf-8")
@@ -150,8 +153,6 @@ class DeployStore:
             )
         except DeployStoreError:
             raise
-        except OSError as exc:
-            raise self._damaged(f"a deployed file cannot be read: {_reason(exc)}") from None
         except (ValueError, KeyError, TypeError, AttributeError) as exc:
             detail = f"{exc.__class__.__name__} {exc}" if isinstance(exc, KeyError) else str(exc)
             raise self._damaged(f"{MANIFEST} is not a manifest ({detail})") from None

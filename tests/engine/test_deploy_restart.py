@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import time
 from pathlib import Path
 
 import httpx
@@ -152,3 +153,19 @@ def test_a_damaged_deploy_store_boots_the_files_with_one_warning(plant, tmp_path
         f"warning: booted the program files: the last deploy in {stored.parent.parent} is damaged "
         "(program.st does not match its SHA-256)"
     ]
+
+
+def test_a_deploy_that_cannot_be_kept_runs_and_is_reported_in_its_answer_and_the_log(
+    plant, tmp_path, runtimes
+):
+    project = write_project(tmp_path, PROGRAM, 'state_dir = "blocked/state"\n' + BODY, port=plant)
+    (tmp_path / "blocked").write_text("a file where the state directory's parent should be")
+    proc, base, _ = runtimes.start(project)
+    answer = api(base, "POST", "/deploy", {"sources": {"program.st": DEPLOYED}})
+    assert answer.status_code == 200 and api(base, "GET", "/variables/deployed").json()["value"] == 42
+    [warning] = answer.json()["warnings"]
+    assert warning.startswith("the deploy runs but is not kept for a restart (") and "blocked" in warning
+    deadline = time.monotonic() + 10  # the log's line follows the answer
+    while f"warning: {warning}" not in proc.errors().splitlines():
+        assert time.monotonic() < deadline, proc.errors()
+        time.sleep(0.05)
