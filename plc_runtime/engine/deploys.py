@@ -106,7 +106,8 @@ class DeployStore:
             (version / stored).parent.mkdir(mode=0o700, parents=True, exist_ok=True)
             write_private(version / stored, data)
             files[name] = {"stored": stored, "sha256": sha256(data)}
-        _fsync_dir(version)
+        for folder in {(version / entry["stored"]).parent for entry in files.values()} | {version}:
+            _fsync_dir(folder)
         manifest = {
             "format": FORMAT,
             "version": version.name,
