@@ -109,9 +109,8 @@ def section_text(section: str) -> str:
 @pytest.fixture(scope="module")
 def copy(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("tutorial")
-    shutil.copytree(
-        REPO / "ladder_programs", root / "ladder_programs", ignore=shutil.ignore_patterns("*.retain.json")
-    )
+    ignore = shutil.ignore_patterns("*.retain.json", "*.state")  # a local demo's RETAIN values and deploys
+    shutil.copytree(REPO / "ladder_programs", root / "ladder_programs", ignore=ignore)
     return root
 
 
