@@ -5,6 +5,8 @@ Field descriptions and examples feed /openapi.json, which is the reference a cli
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, ConfigDict, Field
 
 # A variable's value as JSON: BOOL true/false, integers (TIME in µs, enumerations by value name),
@@ -70,8 +72,9 @@ class DeviceOut(BaseModel):
 class BootOut(BaseModel):
     """Which program the runtime booted (docs/engine.md, "The last deploy across restarts")."""
 
-    source: str = Field(description="deploy: the last deploy kept in the state directory; files: the "
-                        "program files", examples=["deploy", "files"])  # fmt: skip
+    source: Literal["deploy", "files"] = Field(
+        description="deploy: the last deploy kept in the state directory; files: the program files"
+    )
     time: float | None = Field(description="when that deploy was made, seconds since the epoch")
     generation: int | None = Field(description="that deploy's generation", examples=[4])
     message: str = Field(
