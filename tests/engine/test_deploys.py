@@ -151,6 +151,11 @@ def test_a_runtime_boots_its_last_deploy_until_the_files_change(tmp_path):
     assert rt.warnings == [
         f"booted the program files: they changed since {kept}, which is kept until the next deploy"
     ]
+    third = SOURCE.replace("n := n + 1;", "n := n + 3;")
+    assert rt.deploy({key: third}).ok  # replaces it, started from the edited file
+    replaced = DeployStore(tmp_path / "project.state", tmp_path).load()
+    edited = store_module.sha256((tmp_path / "program.st").read_bytes())
+    assert replaced.sources == {key: third} and replaced.disk == {"program.st": edited} != kept.disk
     rt.close()
 
 
