@@ -28,6 +28,7 @@ from hmi_web.engineering import UpstreamError, ladder_route
 from hmi_web.poller import DeviceError, DevicePoller, now_ms
 from hmi_web.service import Hmi, Subscriber
 from hmi_web.tagdb import TagDef
+from hmi_web.throttle import Refusal
 from hmi_web.users import Session, UserError
 
 log = logging.getLogger("hmi_web")
@@ -37,7 +38,6 @@ CSRF_HEADER = "x-csrf-token"
 SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
 WS_UNAUTHORIZED = 4401
 WS_RECHECK_S = 5.0
-LOGIN_FAILED_DELAY_S = 0.5
 DEFAULT_HISTORY_MS = 60_000
 RIG_LIMIT = 32.767  # rad/s or N: the push registers are signed 16-bit thousandths
 
@@ -117,22 +117,34 @@ def create_app(hmi: Hmi) -> FastAPI:
 
     app.mount("/static", StaticFiles(directory=STATIC, check_dir=False), name="static")
 
+    # Secure only behind a TLS proxy: over plain http:// the browser would drop the cookie.
+    secure = hmi.settings.config.secure_cookie
+    cookie = {"path": "/", "httponly": True, "samesite": "strict", "secure": secure}
+
     @app.post("/auth/login")
-    async def login(body: LoginIn, response: Response) -> dict[str, str]:
+    async def login(body: LoginIn, request: Request, response: Response) -> dict[str, str]:
+        client = request.client.host if request.client else "unknown"
+        attempt = await asyncio.to_thread(hmi.throttle.begin, body.username, client)
+        if isinstance(attempt, Refusal):
+            raise HTTPException(429, _refused(attempt), headers={"Retry-After": str(attempt.retry_after_s)})
         session = await asyncio.to_thread(hmi.users.login, body.username, body.password)
         if session is None:
-            hmi.audit.record(body.username[:64], "login_failed", "session")
-            await asyncio.sleep(LOGIN_FAILED_DELAY_S)
+            hmi.audit.record(attempt.account, "login_failed", "session", None, {"client": client})
+            policy = hmi.throttle.policy
+            for kind, key in attempt.locks(policy):
+                lockout = {"failures": policy.lockout_after, "minutes": policy.lockout_s / 60}
+                hmi.audit.record(attempt.account, "login_locked", f"{kind} {key}", None, lockout)
             raise HTTPException(401, "wrong user name or password")
-        hmi.audit.record(session.user, "login", "session")
-        response.set_cookie(COOKIE, session.token, httponly=True, samesite="strict", path="/")
+        await asyncio.to_thread(hmi.throttle.succeeded, attempt)
+        hmi.audit.record(session.user, "login", "session", None, {"client": client})
+        response.set_cookie(COOKIE, session.token, **cookie)
         return session.public()
 
     @app.post("/auth/logout")
     async def logout(session: Viewer, response: Response) -> dict[str, str]:
         hmi.users.logout(session.token)
         hmi.audit.record(session.user, "logout", "session")
-        response.delete_cookie(COOKIE, path="/", httponly=True, samesite="strict")
+        response.delete_cookie(COOKIE, **cookie)
         return {}
 
     @app.get("/auth/me")
@@ -409,6 +421,8 @@ def create_app(hmi: Hmi) -> FastAPI:
         except UserError as exc:
             raise HTTPException(422, str(exc)) from None
         hmi.audit.record(session.user, "user_add", body.username, old, body.role)
+        for kind, key in await asyncio.to_thread(hmi.throttle.unlock, body.username, ("account",)):
+            hmi.audit.record(session.user, "login_unlocked", f"{kind} {key}")
         return {"user": body.username, "role": body.role}
 
     @app.delete("/api/users/{name}")
@@ -472,6 +486,17 @@ def _same_origin(websocket: WebSocket) -> bool:
     """A browser names the page's origin; a page of another site must not ride on the session cookie."""
     origin = websocket.headers.get("origin")
     return origin is None or urlsplit(origin).netloc == websocket.headers.get("host")
+
+
+def _refused(refusal: Refusal) -> str:
+    who = "this account" if refusal.kind == "account" else "this address"
+    if refusal.locked:
+        minutes = -(-refusal.retry_after_s // 60)
+        return (
+            f"too many failed log-ins: {who} is locked out for {minutes} more minute(s); "
+            f"an admin can end it with plclab hmi --unlock {refusal.key}"
+        )
+    return f"too many failed log-ins for {who}: wait {refusal.retry_after_s} s before the next try"
 
 
 def _install_error_handlers(app: FastAPI) -> None:

@@ -1,4 +1,4 @@
-"""`plclab hmi`: serve the SCADA HMI, or add a user (`--add-user`) and exit.
+"""`plclab hmi`: serve the SCADA HMI, or add a user (`--add-user`) or end a lockout (`--unlock`) and exit.
 
 There is no default password: the first start without users creates `admin` with the password
 in PLCLAB_HMI_ADMIN_PASSWORD, or else with a random one-time password it prints once;
@@ -11,12 +11,15 @@ import argparse
 import getpass
 import os
 import secrets
+import sqlite3
 import sys
 from pathlib import Path
 
+from hmi_web.audit import Audit
 from hmi_web.config import MIMIC_RIGS, ROLES, ConfigError, load_config
 from hmi_web.poller import Endpoint
 from hmi_web.store import open_db
+from hmi_web.throttle import KINDS, LoginThrottle, Policy
 from hmi_web.users import UserError, Users
 
 ADMIN_PASSWORD_ENV = "PLCLAB_HMI_ADMIN_PASSWORD"
@@ -78,6 +81,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--role", default="operator", choices=ROLES, help="role of --add-user (default operator)"
     )
+    parser.add_argument(
+        "--unlock",
+        default=None,
+        metavar="NAME",
+        help="end the log-in lockout of an account or client address and exit",
+    )
     parser.set_defaults(handler=run)
 
 
@@ -88,8 +97,15 @@ def run(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"plclab hmi: cannot use the data directory {data} ({exc})", file=sys.stderr)
         return 1
+    if args.unlock:
+        if not unlock(data, users.db, args.unlock, KINDS):
+            print(f"plclab hmi: neither account nor address {args.unlock} is locked out; nothing changed")
+        return 0
     if args.add_user:
-        return add_user(users, args.add_user, args.role)
+        status = add_user(users, args.add_user, args.role)
+        if status == 0:
+            unlock(data, users.db, args.add_user, ("account",))
+        return status
     if users.count() == 0 and not first_user(users):
         return 1
     print(
@@ -121,7 +137,14 @@ def serve(args: argparse.Namespace, config, plc: Endpoint, plant: Endpoint | Non
         flush=True,
     )
     try:
-        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+        uvicorn.run(
+            app,
+            host=args.host,
+            port=args.port,
+            log_level="warning",
+            limit_concurrency=config.max_connections,
+            timeout_keep_alive=config.keep_alive_s,
+        )
     except SystemExit:
         print(f"plclab hmi: cannot listen on {args.host}:{args.port}", file=sys.stderr)
         return 1
@@ -144,6 +167,16 @@ def add_user(users: Users, name: str, role: str) -> int:
         return 2
     print(f"plclab hmi: user {name} ({role}) saved")
     return 0
+
+
+def unlock(data: Path, db: sqlite3.Connection, name: str, kinds: tuple[str, ...]) -> bool:
+    """Forget the log-in failures of `name` (an account, or a client address); whether a wait ended.
+    The audit log names the operating-system user who ran the command."""
+    ended = LoginThrottle(data / "hmi.sqlite", Policy()).unlock(name, kinds)
+    for kind, key in ended:
+        Audit(db).record(getpass.getuser(), "login_unlocked", f"{kind} {key}")
+        print(f"plclab hmi: {kind} {key} may log in again (its lockout or wait is ended)")
+    return bool(ended)
 
 
 def first_user(users: Users) -> bool:

@@ -88,6 +88,13 @@ class Config:
     retention_h: float = 24.0
     memory_s: float = 300.0
     idle_min: float = 30.0
+    secure_cookie: bool = False
+    failure_delay_s: float = 1.0
+    max_delay_s: float = 60.0
+    lockout_after: int = 10
+    lockout_min: float = 15.0
+    max_connections: int = 256
+    keep_alive_s: float = 5.0
     mimic: Mimic = MIMIC_RIGS[DEFAULT_RIG]
     display: dict[str, Display] = field(default_factory=dict)
     alarms: tuple[AlarmDef, ...] = ()
@@ -96,7 +103,24 @@ class Config:
 _SECTIONS = {
     "poll": {"plc_ms": int, "plant_ms": int, "timeout_ms": int},
     "historian": {"retention_h": (int, float), "memory_s": (int, float)},
-    "session": {"idle_min": (int, float)},
+    "session": {"idle_min": (int, float), "secure_cookie": bool},
+    "login": {
+        "failure_delay_s": (int, float),
+        "max_delay_s": (int, float),
+        "lockout_after": int,
+        "lockout_min": (int, float),
+    },
+    "http": {"max_connections": int, "keep_alive_s": (int, float)},
+}
+# Each numeric key's accepted range: (section, key) -> (least, most).
+_RANGES = {
+    ("session", "idle_min"): (1, 7 * 24 * 60),
+    ("login", "failure_delay_s"): (0.1, 60),
+    ("login", "max_delay_s"): (0.1, 3600),
+    ("login", "lockout_after"): (1, 1000),
+    ("login", "lockout_min"): (1, 24 * 60),
+    ("http", "max_connections"): (2, 10_000),
+    ("http", "keep_alive_s"): (1, 300),
 }
 _MIMIC_KEYS = {
     "rig": str,
@@ -108,7 +132,6 @@ _MIMIC_KEYS = {
     "theta_sign": int,
     "fell_deg": (int, float),
 }
-MAX_IDLE_MIN = 7 * 24 * 60
 _DISPLAY_KEYS = {
     "unit": str,
     "scale": (int, float),
@@ -159,8 +182,11 @@ def parse_config(data: dict[str, Any], where: str, rig: str | None = None) -> Co
         flat |= _checked(data.get(section, {}), keys, f"{where}: [{section}]")
     if flat.get("plc_ms", 50) < 10 or flat.get("plant_ms", 100) < 10:
         raise ConfigError(f"{where}: [poll] periods must be at least 10 ms, not to load the PLC")
-    if not 1 <= flat.get("idle_min", 30.0) <= MAX_IDLE_MIN:
-        raise ConfigError(f"{where}: [session] idle_min must be within 1..{MAX_IDLE_MIN} (minutes)")
+    for (section, key), (least, most) in _RANGES.items():
+        if key in flat and not least <= flat[key] <= most:
+            raise ConfigError(f"{where}: [{section}] {key} must be within {least:g}..{most:g}")
+    if flat.get("max_delay_s", 60.0) < flat.get("failure_delay_s", 1.0):
+        raise ConfigError(f"{where}: [login] max_delay_s must be at least failure_delay_s")
     mimic = parse_mimic(data.get("mimic", {}), f"{where}: [mimic]", rig)
     display = {}
     for name, table in data.get("display", {}).items():

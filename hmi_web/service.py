@@ -25,6 +25,7 @@ from hmi_web.poller import DevicePoller, Endpoint, now_ms
 from hmi_web.retry import Backoff, LinkLog
 from hmi_web.store import open_db
 from hmi_web.tagdb import Quality, Tag, TagDB, TagDef, TagListError, load_tag_list
+from hmi_web.throttle import LoginThrottle, Policy
 from hmi_web.users import Users
 
 log = logging.getLogger("hmi_web")
@@ -77,6 +78,7 @@ class Hmi:
         store = open_db(settings.data / "hmi.sqlite", "")
         self.users = Users(store, config.idle_min * 60)
         self.audit = Audit(store)
+        self.throttle = LoginThrottle(settings.data / "hmi.sqlite", Policy.of(config))
         self.historian = Historian(settings.data / "history.sqlite", config.retention_h, config.memory_s)
         self.alarms = Alarms(store, builtin_points(settings.plant is not None) + points_from(config.alarms))
         self.engineering = EngineeringClient(settings.api) if settings.api else None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from tests.hmi.conftest import PASSWORDS, login
@@ -22,7 +23,8 @@ def test_no_session_is_refused_everywhere(hmi_client):
 def test_bad_password_and_unknown_user_get_the_same_answer(hmi_client):
     c = hmi_client
     wrong = c.post("/auth/login", json={"username": "olga", "password": "nope-nope"})
-    unknown = c.post("/auth/login", json={"username": "nobody", "password": PASSWORDS["olga"]})
+    elsewhere = TestClient(c.app, client=("192.0.2.7", 50000))  # not in this address's wait
+    unknown = elsewhere.post("/auth/login", json={"username": "nobody", "password": PASSWORDS["olga"]})
     assert wrong.status_code == unknown.status_code == 401
     assert wrong.json() == unknown.json() == {"detail": "wrong user name or password"}
     assert "set-cookie" not in wrong.headers
