@@ -344,9 +344,8 @@ def create_app(hmi: Hmi) -> FastAPI:
             old[path] = payload.get("text") if status == 200 and isinstance(payload, dict) else None
         status, payload = await call("POST", "/api/deploy", body.model_dump())
         ok = status == 200
-        hmi.audit.record(
-            session.user, "deploy" if ok else "deploy_refused", ",".join(body.sources), old, body.sources
-        )
+        action = "deploy" if ok else "deploy_refused"
+        await asyncio.to_thread(hmi.audit.record_deploy, session.user, action, old, body.sources)
         if ok:
             await hmi.reload_map()
         return JSONResponse(payload, status_code=status)
@@ -406,6 +405,13 @@ def create_app(hmi: Hmi) -> FastAPI:
         end: Annotated[int | None, Query(alias="to")] = None,
     ) -> list[dict[str, Any]]:
         return hmi.audit.query(start, now_ms() if end is None else end)
+
+    @app.get("/api/audit/texts/{sha256}")
+    async def audit_text(sha256: str, _: Engineer) -> dict[str, str]:
+        text = hmi.audit.text(sha256)
+        if text is None:
+            raise HTTPException(404, f"no program text with SHA-256 {sha256[:64]!r} in the audit log")
+        return {"sha256": sha256.lower(), "text": text}
 
     @app.get("/api/users")
     async def users(_: Admin) -> list[dict[str, str]]:

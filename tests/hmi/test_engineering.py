@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 from fastapi.testclient import TestClient
@@ -30,7 +31,16 @@ def test_status_and_programs_for_everyone_deploy_for_engineers(hmi_client, plc):
     assert deployed.status_code == 200 and deployed.json()["ok"] is True
     entries = [e for e in c.hmi.audit.query(0, 2**62) if e["action"].startswith("deploy")]
     assert [e["action"] for e in entries] == ["deploy", "deploy_refused"]
-    assert entries[0]["old"] == {"main.st": PROGRAM} and entries[0]["new"] == {"main.st": changed}
+    before, after = (hashlib.sha256(t.encode()).hexdigest() for t in (PROGRAM, changed))
+    assert entries[0]["old"] == {"main.st": before}
+    assert entries[0]["new"] == {
+        "main.st": {"sha256": after, "added": 1, "removed": 1, "diff": ["-N := N + 1;", "+N := N + 2;"]}
+    }
+    assert c.get(f"/api/audit/texts/{before}").json() == {"sha256": before, "text": PROGRAM}
+    missing = c.get(f"/api/audit/texts/{'0' * 64}")
+    assert missing.status_code == 404 and "no program text" in missing.json()["detail"]
+    login(c, "olga")
+    assert c.get(f"/api/audit/texts/{before}").status_code == 403
 
 
 def test_plc_stop_run_and_forcing_are_audited(hmi_client, plc):
