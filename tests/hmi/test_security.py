@@ -6,7 +6,9 @@ import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
-from tests.hmi.conftest import PASSWORDS, login
+from hmi_web.app import create_app
+from hmi_web.config import parse_config
+from tests.hmi.conftest import PASSWORDS, login, make_hmi
 
 
 def test_no_session_is_refused_everywhere(hmi_client):
@@ -36,9 +38,19 @@ def test_session_cookie_is_httponly_and_samesite_strict(hmi_client):
     response = hmi_client.post("/auth/login", json={"username": "ada", "password": PASSWORDS["ada"]})
     cookie = response.headers["set-cookie"].lower()
     assert "httponly" in cookie and "samesite=strict" in cookie and "path=/" in cookie
+    assert "secure" not in cookie.split("; ")  # a plain http:// bench: the browser would drop it
     assert response.json()["user"] == "ada" and response.json()["role"] == "viewer"
     me = hmi_client.get("/auth/me").json()
     assert me["csrf"] == response.json()["csrf"]
+
+
+def test_the_cookie_is_secure_when_the_configuration_says_so(tmp_path, plc):
+    (tmp_path / "tls").mkdir()
+    config = parse_config({"session": {"secure_cookie": True}}, "hmi.toml")
+    client = TestClient(create_app(make_hmi(tmp_path / "tls", plc, config=config)))
+    response = client.post("/auth/login", json={"username": "ada", "password": PASSWORDS["ada"]})
+    assert response.status_code == 200
+    assert "secure" in response.headers["set-cookie"].lower().split("; ")
 
 
 def test_missing_or_wrong_csrf_token_is_refused(hmi_client):
