@@ -8,9 +8,11 @@ import asyncio
 import sqlite3
 
 import httpx
+import pytest
 from fastapi.testclient import TestClient
 
 from hmi_web.app import create_app
+from hmi_web.config import ConfigError, parse_config
 from hmi_web.throttle import Attempt, LoginThrottle, Policy, Refusal
 from tests.hmi.conftest import PASSWORDS, login, make_hmi
 
@@ -103,3 +105,16 @@ def test_unlock_from_the_command_line(tmp_path, run_plclab):
     with sqlite3.connect(data / "hmi.sqlite") as db:
         rows = db.execute("SELECT user, action, target FROM audit").fetchall()
     assert rows == [("benchadmin", "login_unlocked", "account olga")]
+
+
+def test_the_throttle_and_server_keys_are_checked():
+    assert Policy.of(parse_config({"login": {"lockout_after": 3, "lockout_min": 2}}, "f")).lockout_s == 120
+    for data, sentence in (
+        ({"login": {"lockout_after": 0}}, "f: [login] lockout_after must be within 1..1000"),
+        ({"login": {"failure_delay_s": 5, "max_delay_s": 2}}, "f: [login] max_delay_s must be at least"),
+        ({"http": {"keep_alive_s": 0}}, "f: [http] keep_alive_s must be within 1..300"),
+        ({"session": {"secure_cookie": "yes"}}, "f: [session]: `secure_cookie` has the wrong type (str)"),
+    ):
+        with pytest.raises(ConfigError) as caught:
+            parse_config(data, "f")
+        assert str(caught.value).startswith(sentence)
