@@ -24,7 +24,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from hmi_web.engineering import UpstreamError, ladder_route
+from hmi_web.engineering import UpstreamError, ladder_route, program_path, program_route, variable_route
 from hmi_web.poller import DeviceError, DevicePoller, now_ms
 from hmi_web.service import Hmi, Subscriber
 from hmi_web.tagdb import TagDef
@@ -324,13 +324,30 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_programs(_: Viewer) -> JSONResponse:
         return await proxy("GET", "/api/programs")
 
+    async def program_file(path: str) -> str:
+        """A file of the project as `path` names it, dot segments resolved: 400 if it leaves the program
+        files, 404 if the project has no such file; nothing else is forwarded under /api/programs/."""
+        try:
+            name = program_path(path)
+        except ValueError as exc:
+            raise HTTPException(400, str(exc)) from None
+        status = hmi.api_status
+        if status is None:
+            code, status = await call("GET", "/api/status")
+            if code != 200 or not isinstance(status, dict):
+                raise HTTPException(502, "the engineering API does not list the project's program files")
+        files = [str(f) for f in status.get("files", [])]
+        if name not in files:
+            raise HTTPException(404, f"no program file {name!r} in the project (files: {', '.join(files)})")
+        return name
+
     @app.get("/api/plc/programs/{path:path}/ladder")  # before the route below, which would take it
     async def plc_ladder(path: str, _: Viewer, instance: str | None = None) -> JSONResponse:
-        return await proxy("GET", ladder_route(path, instance))
+        return await proxy("GET", ladder_route(await program_file(path), instance))
 
     @app.get("/api/plc/programs/{path:path}")
     async def plc_program(path: str, _: Viewer) -> JSONResponse:
-        return await proxy("GET", f"/api/programs/{path}")
+        return await proxy("GET", program_route(await program_file(path)))
 
     @app.post("/api/plc/validate")
     async def plc_validate(body: SourcesIn, _: Engineer) -> JSONResponse:
@@ -340,7 +357,10 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_deploy(body: SourcesIn, session: Engineer) -> JSONResponse:
         old = {}
         for path in body.sources:
-            status, payload = await call("GET", f"/api/programs/{path}")
+            try:
+                status, payload = await call("GET", program_route(program_path(path)))
+            except ValueError:  # not a file of the project: the runtime refuses the deploy
+                status, payload = 404, None
             old[path] = payload.get("text") if status == 200 and isinstance(payload, dict) else None
         status, payload = await call("POST", "/api/deploy", body.model_dump())
         ok = status == 200
@@ -374,6 +394,12 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_forced(_: Viewer) -> JSONResponse:
         return await proxy("GET", "/api/forced")
 
+    def forced_route(path: str) -> str:
+        try:
+            return variable_route("forced", path)
+        except ValueError as exc:
+            raise HTTPException(400, str(exc)) from None
+
     async def forced_value(path: str) -> Any:
         status, payload = await call("GET", "/api/forced")
         if status != 200 or not isinstance(payload, list):
@@ -383,7 +409,7 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.put("/api/plc/forced/{path}")
     async def plc_force(path: str, body: ValueIn, session: Engineer) -> JSONResponse:
         old = await forced_value(path)
-        status, payload = await call("PUT", f"/api/forced/{path}", {"value": body.value})
+        status, payload = await call("PUT", forced_route(path), {"value": body.value})
         if status == 200:
             hmi.audit.record(session.user, "force", path, old, body.value)
         return JSONResponse(payload, status_code=status)
@@ -391,7 +417,7 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.delete("/api/plc/forced/{path}")
     async def plc_unforce(path: str, session: Engineer) -> JSONResponse:
         old = await forced_value(path)
-        status, payload = await call("DELETE", f"/api/forced/{path}")
+        status, payload = await call("DELETE", forced_route(path))
         if status == 200:
             hmi.audit.record(session.user, "unforce", path, old, None)
         return JSONResponse(payload, status_code=status)

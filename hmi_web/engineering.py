@@ -34,10 +34,39 @@ RIG_TAGS = (
 )
 
 
-def ladder_route(path: str, instance: str | None = None) -> str:
+def program_path(path: str) -> str:
+    """A program file's path with its dot segments resolved (the HTTP server has decoded it already), so
+    that what the HMI forwards stays under the runtime's /api/programs/; ValueError if it leaves it."""
+    parts: list[str] = []
+    for segment in path.split("/"):
+        if segment == "..":
+            if not parts:
+                raise ValueError(f"the program path {path!r} leaves the project's program files")
+            parts.pop()
+        elif segment not in ("", "."):
+            parts.append(segment)
+    if not parts:
+        raise ValueError(f"the program path {path!r} names no file")
+    root = "/" if path.startswith("/") else ""  # a file outside the project is named by its absolute path
+    return root + "/".join(parts)
+
+
+def program_route(name: str) -> str:
+    """The runtime's route of a program file named by `program_path`, its '/' kept, the rest quoted."""
+    return f"/api/programs/{quote(name)}"
+
+
+def ladder_route(name: str, instance: str | None = None) -> str:
     """The runtime's live ladder view of a program file (its '/' kept, other characters quoted)."""
     query = f"?instance={quote(instance, safe='')}" if instance else ""
-    return f"/api/programs/{quote(path)}/ladder{query}"
+    return f"{program_route(name)}/ladder{query}"
+
+
+def variable_route(collection: str, path: str) -> str:
+    """The runtime's route of one variable (`collection` 'forced'): the path quoted whole, no dot segment."""
+    if path in (".", ".."):
+        raise ValueError(f"{path!r} is not a variable path")
+    return f"/api/{collection}/{quote(path, safe='')}"
 
 
 class UpstreamError(Exception):

@@ -96,3 +96,21 @@ def test_instructor_push_and_reset_reach_the_rig(tmp_path, plc, rig):
         assert bad.status_code == 422 and "size" in bad.json()["detail"]
         assert c.post("/api/rig/push", json={"what": "tower"}, headers=headers).status_code == 422
         assert [e["action"] for e in hmi.audit.query(0, 2**62)].count("rig_push") == 2
+
+
+def test_the_program_proxy_forwards_only_files_of_the_project(hmi_client):
+    c = hmi_client
+    login(c, "ada")
+    for path in ("..%2Fvariables", "..%2F..%2Fopenapi.json", "%2E%2E%2Fvariables", "a%2F..%2F..%2Fstatus"):
+        for route in (f"/api/plc/programs/{path}", f"/api/plc/programs/{path}/ladder"):
+            response = c.get(route)
+            assert response.status_code == 400, (route, response.text)
+            assert response.json()["detail"].endswith("leaves the project's program files")
+    for path in ("nope.st", "main.st%3Fx", "main.st%23", "variables"):
+        response = c.get(f"/api/plc/programs/{path}")
+        assert response.status_code == 404, (path, response.text)
+        assert response.json()["detail"].endswith("in the project (files: main.st)")
+    assert c.get("/api/plc/programs/x%2F..%2F.%2Fmain.st").json()["text"] == PROGRAM
+    headers = login(c, "erik")
+    dots = c.put("/api/plc/forced/%2E%2E", json={"value": 1}, headers=headers)
+    assert dots.status_code == 400 and dots.json() == {"detail": "'..' is not a variable path"}
