@@ -12,6 +12,7 @@ import contextlib
 import dataclasses
 import hmac
 import logging
+import math
 from collections.abc import AsyncIterator, Awaitable, Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -24,7 +25,7 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from hmi_web.engineering import UpstreamError, ladder_route, program_path, program_route, variable_route
+from hmi_web.engineering import UpstreamError, forced_route, ladder_route, program_path, program_route
 from hmi_web.poller import DeviceError, DevicePoller, now_ms
 from hmi_web.service import Hmi, Subscriber
 from hmi_web.tagdb import TagDef
@@ -394,9 +395,9 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_forced(_: Viewer) -> JSONResponse:
         return await proxy("GET", "/api/forced")
 
-    def forced_route(path: str) -> str:
+    def forced(path: str) -> str:
         try:
-            return variable_route("forced", path)
+            return forced_route(path)
         except ValueError as exc:
             raise HTTPException(400, str(exc)) from None
 
@@ -409,7 +410,7 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.put("/api/plc/forced/{path}")
     async def plc_force(path: str, body: ValueIn, session: Engineer) -> JSONResponse:
         old = await forced_value(path)
-        status, payload = await call("PUT", forced_route(path), {"value": body.value})
+        status, payload = await call("PUT", forced(path), {"value": body.value})
         if status == 200:
             hmi.audit.record(session.user, "force", path, old, body.value)
         return JSONResponse(payload, status_code=status)
@@ -417,7 +418,7 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.delete("/api/plc/forced/{path}")
     async def plc_unforce(path: str, session: Engineer) -> JSONResponse:
         old = await forced_value(path)
-        status, payload = await call("DELETE", forced_route(path))
+        status, payload = await call("DELETE", forced(path))
         if status == 200:
             hmi.audit.record(session.user, "unforce", path, old, None)
         return JSONResponse(payload, status_code=status)
@@ -523,7 +524,7 @@ def _same_origin(websocket: WebSocket) -> bool:
 def _refused(refusal: Refusal) -> str:
     who = "this account" if refusal.kind == "account" else "this address"
     if refusal.locked:
-        minutes = -(-refusal.retry_after_s // 60)
+        minutes = math.ceil(refusal.retry_after_s / 60)
         return (
             f"too many failed log-ins: {who} is locked out for {minutes} more minute(s); "
             f"an admin can end it with plclab hmi --unlock {refusal.key}"

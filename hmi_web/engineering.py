@@ -62,11 +62,11 @@ def ladder_route(name: str, instance: str | None = None) -> str:
     return f"{program_route(name)}/ladder{query}"
 
 
-def variable_route(collection: str, path: str) -> str:
-    """The runtime's route of one variable (`collection` 'forced'): the path quoted whole, no dot segment."""
+def forced_route(path: str) -> str:
+    """The runtime's route of one forced variable: the path quoted whole, never a dot segment."""
     if path in (".", ".."):
         raise ValueError(f"{path!r} is not a variable path")
-    return f"/api/{collection}/{quote(path, safe='')}"
+    return f"/api/forced/{quote(path, safe='')}"
 
 
 class UpstreamError(Exception):
