@@ -12,6 +12,7 @@ import contextlib
 import dataclasses
 import hmac
 import logging
+import math
 from collections.abc import AsyncIterator, Awaitable, Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -24,10 +25,11 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from hmi_web.engineering import UpstreamError, ladder_route
+from hmi_web.engineering import UpstreamError, forced_route, ladder_route, program_path, program_route
 from hmi_web.poller import DeviceError, DevicePoller, now_ms
 from hmi_web.service import Hmi, Subscriber
 from hmi_web.tagdb import TagDef
+from hmi_web.throttle import Refusal
 from hmi_web.users import Session, UserError
 
 log = logging.getLogger("hmi_web")
@@ -37,7 +39,6 @@ CSRF_HEADER = "x-csrf-token"
 SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
 WS_UNAUTHORIZED = 4401
 WS_RECHECK_S = 5.0
-LOGIN_FAILED_DELAY_S = 0.5
 DEFAULT_HISTORY_MS = 60_000
 RIG_LIMIT = 32.767  # rad/s or N: the push registers are signed 16-bit thousandths
 
@@ -117,22 +118,34 @@ def create_app(hmi: Hmi) -> FastAPI:
 
     app.mount("/static", StaticFiles(directory=STATIC, check_dir=False), name="static")
 
+    # Secure only behind a TLS proxy: over plain http:// the browser would drop the cookie.
+    secure = hmi.settings.config.secure_cookie
+    cookie = {"path": "/", "httponly": True, "samesite": "strict", "secure": secure}
+
     @app.post("/auth/login")
-    async def login(body: LoginIn, response: Response) -> dict[str, str]:
+    async def login(body: LoginIn, request: Request, response: Response) -> dict[str, str]:
+        client = request.client.host if request.client else "unknown"
+        attempt = await asyncio.to_thread(hmi.throttle.begin, body.username, client)
+        if isinstance(attempt, Refusal):
+            raise HTTPException(429, _refused(attempt), headers={"Retry-After": str(attempt.retry_after_s)})
         session = await asyncio.to_thread(hmi.users.login, body.username, body.password)
         if session is None:
-            hmi.audit.record(body.username[:64], "login_failed", "session")
-            await asyncio.sleep(LOGIN_FAILED_DELAY_S)
+            hmi.audit.record(attempt.account, "login_failed", "session", None, {"client": client})
+            policy = hmi.throttle.policy
+            for kind, key in attempt.locks(policy):
+                lockout = {"failures": policy.lockout_after, "minutes": policy.lockout_s / 60}
+                hmi.audit.record(attempt.account, "login_locked", f"{kind} {key}", None, lockout)
             raise HTTPException(401, "wrong user name or password")
-        hmi.audit.record(session.user, "login", "session")
-        response.set_cookie(COOKIE, session.token, httponly=True, samesite="strict", path="/")
+        await asyncio.to_thread(hmi.throttle.succeeded, attempt)
+        hmi.audit.record(session.user, "login", "session", None, {"client": client})
+        response.set_cookie(COOKIE, session.token, **cookie)
         return session.public()
 
     @app.post("/auth/logout")
     async def logout(session: Viewer, response: Response) -> dict[str, str]:
         hmi.users.logout(session.token)
         hmi.audit.record(session.user, "logout", "session")
-        response.delete_cookie(COOKIE, path="/", httponly=True, samesite="strict")
+        response.delete_cookie(COOKIE, **cookie)
         return {}
 
     @app.get("/auth/me")
@@ -316,13 +329,30 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_programs(_: Viewer) -> JSONResponse:
         return await proxy("GET", "/api/programs")
 
+    async def program_file(path: str) -> str:
+        """A file of the project as `path` names it, dot segments resolved: 400 if it leaves the program
+        files, 404 if the project has no such file; nothing else is forwarded under /api/programs/."""
+        try:
+            name = program_path(path)
+        except ValueError as exc:
+            raise HTTPException(400, str(exc)) from None
+        status = hmi.api_status
+        if status is None:
+            code, status = await call("GET", "/api/status")
+            if code != 200 or not isinstance(status, dict):
+                raise HTTPException(502, "the engineering API does not list the project's program files")
+        files = [str(f) for f in status.get("files", [])]
+        if name not in files:
+            raise HTTPException(404, f"no program file {name!r} in the project (files: {', '.join(files)})")
+        return name
+
     @app.get("/api/plc/programs/{path:path}/ladder")  # before the route below, which would take it
     async def plc_ladder(path: str, _: Viewer, instance: str | None = None) -> JSONResponse:
-        return await proxy("GET", ladder_route(path, instance))
+        return await proxy("GET", ladder_route(await program_file(path), instance))
 
     @app.get("/api/plc/programs/{path:path}")
     async def plc_program(path: str, _: Viewer) -> JSONResponse:
-        return await proxy("GET", f"/api/programs/{path}")
+        return await proxy("GET", program_route(await program_file(path)))
 
     @app.post("/api/plc/validate")
     async def plc_validate(body: SourcesIn, _: Engineer) -> JSONResponse:
@@ -332,13 +362,15 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_deploy(body: SourcesIn, session: Engineer) -> JSONResponse:
         old = {}
         for path in body.sources:
-            status, payload = await call("GET", f"/api/programs/{path}")
+            try:
+                status, payload = await call("GET", program_route(program_path(path)))
+            except ValueError:  # not a file of the project: the runtime refuses the deploy
+                status, payload = 404, None
             old[path] = payload.get("text") if status == 200 and isinstance(payload, dict) else None
         status, payload = await call("POST", "/api/deploy", body.model_dump())
         ok = status == 200
-        hmi.audit.record(
-            session.user, "deploy" if ok else "deploy_refused", ",".join(body.sources), old, body.sources
-        )
+        action = "deploy" if ok else "deploy_refused"
+        await asyncio.to_thread(hmi.audit.record_deploy, session.user, action, old, body.sources)
         if ok:
             await hmi.reload_map()
         return JSONResponse(payload, status_code=status)
@@ -367,6 +399,12 @@ def create_app(hmi: Hmi) -> FastAPI:
     async def plc_forced(_: Viewer) -> JSONResponse:
         return await proxy("GET", "/api/forced")
 
+    def forced(path: str) -> str:
+        try:
+            return forced_route(path)
+        except ValueError as exc:
+            raise HTTPException(400, str(exc)) from None
+
     async def forced_value(path: str) -> Any:
         status, payload = await call("GET", "/api/forced")
         if status != 200 or not isinstance(payload, list):
@@ -376,7 +414,7 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.put("/api/plc/forced/{path}")
     async def plc_force(path: str, body: ValueIn, session: Engineer) -> JSONResponse:
         old = await forced_value(path)
-        status, payload = await call("PUT", f"/api/forced/{path}", {"value": body.value})
+        status, payload = await call("PUT", forced(path), {"value": body.value})
         if status == 200:
             hmi.audit.record(session.user, "force", path, old, body.value)
         return JSONResponse(payload, status_code=status)
@@ -384,7 +422,7 @@ def create_app(hmi: Hmi) -> FastAPI:
     @app.delete("/api/plc/forced/{path}")
     async def plc_unforce(path: str, session: Engineer) -> JSONResponse:
         old = await forced_value(path)
-        status, payload = await call("DELETE", f"/api/forced/{path}")
+        status, payload = await call("DELETE", forced(path))
         if status == 200:
             hmi.audit.record(session.user, "unforce", path, old, None)
         return JSONResponse(payload, status_code=status)
@@ -398,6 +436,13 @@ def create_app(hmi: Hmi) -> FastAPI:
         end: Annotated[int | None, Query(alias="to")] = None,
     ) -> list[dict[str, Any]]:
         return hmi.audit.query(start, now_ms() if end is None else end)
+
+    @app.get("/api/audit/texts/{sha256}")
+    async def audit_text(sha256: str, _: Engineer) -> dict[str, str]:
+        text = hmi.audit.text(sha256)
+        if text is None:
+            raise HTTPException(404, f"no program text with SHA-256 {sha256[:64]!r} in the audit log")
+        return {"sha256": sha256.lower(), "text": text}
 
     @app.get("/api/users")
     async def users(_: Admin) -> list[dict[str, str]]:
@@ -413,6 +458,8 @@ def create_app(hmi: Hmi) -> FastAPI:
         except UserError as exc:
             raise HTTPException(422, str(exc)) from None
         hmi.audit.record(session.user, "user_add", body.username, old, body.role)
+        for kind, key in await asyncio.to_thread(hmi.throttle.unlock, body.username, ("account",)):
+            hmi.audit.record(session.user, "login_unlocked", f"{kind} {key}")
         return {"user": body.username, "role": body.role}
 
     @app.delete("/api/users/{name}")
@@ -476,6 +523,17 @@ def _same_origin(websocket: WebSocket) -> bool:
     """A browser names the page's origin; a page of another site must not ride on the session cookie."""
     origin = websocket.headers.get("origin")
     return origin is None or urlsplit(origin).netloc == websocket.headers.get("host")
+
+
+def _refused(refusal: Refusal) -> str:
+    who = "this account" if refusal.kind == "account" else "this address"
+    if refusal.locked:
+        minutes = math.ceil(refusal.retry_after_s / 60)
+        return (
+            f"too many failed log-ins: {who} is locked out for {minutes} more minute(s); "
+            f"an admin can end it with plclab hmi --unlock {refusal.key}"
+        )
+    return f"too many failed log-ins for {who}: wait {refusal.retry_after_s} s before the next try"
 
 
 def _install_error_handlers(app: FastAPI) -> None:
