@@ -41,6 +41,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from uvicorn.protocols.http.h11_impl import H11Protocol
 
 from plc_runtime import __version__
+from plc_runtime.engine.deploys import file_name
 from plc_runtime.engine.hooks import STATUS
 from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
 from plc_runtime.engine.stats import TaskStats
@@ -54,9 +55,7 @@ from plc_runtime.server import api_models as m
 from plc_runtime.server.tagmap import TagMapError, TagSettings, tag_map, to_json
 from plc_runtime.statedir import API_TOKEN, open_state, write_private
 
-TOKEN_ENV = (
-    "PLCLAB_API_TOKEN"  # when set, the token instead of the state directory's (docs/engineering-api.md)
-)
+TOKEN_ENV = "PLCLAB_API_TOKEN"  # when set, the token instead of the state directory's one
 MAX_HEADERS = 16 * 1024  # bytes of a request's line and headers
 MAX_WS_MESSAGE = 64 * 1024  # bytes of a WebSocket message from a client (the stream ignores them anyway)
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
@@ -231,7 +230,7 @@ class Programs:
 
     def __init__(self, runtime: Runtime) -> None:
         base = runtime.project.path.parent
-        self.keys = {_relative(key, base): key for key in runtime.sources()}
+        self.keys = {file_name(key, base): key for key in runtime.sources()}
         self.names = {key: name for name, key in self.keys.items()}
         self.errors: list[Diagnostic] = []
         runtime.subscribe(self._on_event)
@@ -708,13 +707,6 @@ def _json_value(value: Any) -> Any:
 def _norm(path: str) -> str:
     """A variable path as the runtime compares it: case and spaces do not matter."""
     return "".join(path.split()).upper()
-
-
-def _relative(key: str, base: Path) -> str:
-    try:
-        return Path(key).relative_to(base).as_posix()
-    except ValueError:
-        return key
 
 
 def _bearer(header: str | None) -> str | None:

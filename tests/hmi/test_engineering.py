@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 from fastapi.testclient import TestClient
@@ -30,7 +31,16 @@ def test_status_and_programs_for_everyone_deploy_for_engineers(hmi_client, plc):
     assert deployed.status_code == 200 and deployed.json()["ok"] is True
     entries = [e for e in c.hmi.audit.query(0, 2**62) if e["action"].startswith("deploy")]
     assert [e["action"] for e in entries] == ["deploy", "deploy_refused"]
-    assert entries[0]["old"] == {"main.st": PROGRAM} and entries[0]["new"] == {"main.st": changed}
+    before, after = (hashlib.sha256(t.encode()).hexdigest() for t in (PROGRAM, changed))
+    assert entries[0]["old"] == {"main.st": before}
+    assert entries[0]["new"] == {
+        "main.st": {"sha256": after, "added": 1, "removed": 1, "diff": ["-N := N + 1;", "+N := N + 2;"]}
+    }
+    assert c.get(f"/api/audit/texts/{before}").json() == {"sha256": before, "text": PROGRAM}
+    missing = c.get(f"/api/audit/texts/{'0' * 64}")
+    assert missing.status_code == 404 and "no program text" in missing.json()["detail"]
+    login(c, "olga")
+    assert c.get(f"/api/audit/texts/{before}").status_code == 403
 
 
 def test_plc_stop_run_and_forcing_are_audited(hmi_client, plc):
@@ -86,6 +96,24 @@ def test_instructor_push_and_reset_reach_the_rig(tmp_path, plc, rig):
         assert bad.status_code == 422 and "size" in bad.json()["detail"]
         assert c.post("/api/rig/push", json={"what": "tower"}, headers=headers).status_code == 422
         assert [e["action"] for e in hmi.audit.query(0, 2**62)].count("rig_push") == 2
+
+
+def test_the_program_proxy_forwards_only_files_of_the_project(hmi_client):
+    c = hmi_client
+    login(c, "ada")
+    for path in ("..%2Fvariables", "..%2F..%2Fopenapi.json", "%2E%2E%2Fvariables", "a%2F..%2F..%2Fstatus"):
+        for route in (f"/api/plc/programs/{path}", f"/api/plc/programs/{path}/ladder"):
+            response = c.get(route)
+            assert response.status_code == 400, (route, response.text)
+            assert response.json()["detail"].endswith("leaves the project's program files")
+    for path in ("nope.st", "main.st%3Fx", "main.st%23", "variables"):
+        response = c.get(f"/api/plc/programs/{path}")
+        assert response.status_code == 404, (path, response.text)
+        assert response.json()["detail"].endswith("in the project (files: main.st)")
+    assert c.get("/api/plc/programs/x%2F..%2F.%2Fmain.st").json()["text"] == PROGRAM
+    headers = login(c, "erik")
+    dots = c.put("/api/plc/forced/%2E%2E", json={"value": 1}, headers=headers)
+    assert dots.status_code == 400 and dots.json() == {"detail": "'..' is not a variable path"}
 
 
 def test_the_token_comes_from_the_token_file_read_at_each_request(tmp_path, plc, monkeypatch):
