@@ -39,9 +39,19 @@ port = 0
 BOOTED = re.compile(r" RUN; tasks: .*; booted (.+)$")
 
 
+TOKEN = "deploy-restart-token"
+
+
+@pytest.fixture(autouse=True)
+def token(monkeypatch):
+    """The runtimes (which inherit the environment) take this token instead of their token file."""
+    monkeypatch.setenv("PLCLAB_API_TOKEN", TOKEN)
+
+
 def api(base: str, method: str, path: str, body: dict | None = None) -> httpx.Response:
-    """Every request these tests make to the engineering API (where a token would be sent)."""
-    return httpx.request(method, f"{base}/api{path}", json=body, timeout=10)
+    """Every request these tests make to the engineering API, with its token."""
+    headers = {"Authorization": f"Bearer {TOKEN}"}
+    return httpx.request(method, f"{base}/api{path}", json=body, headers=headers, timeout=10)
 
 
 @pytest.fixture(scope="module")
