@@ -83,8 +83,8 @@ class Endpoint:
     publish_ms: float = 10.0  # the tag server's values are refreshed at most this often (0: every scan)
     writable: tuple[str, ...] = ()  # patterns of the non-located variables a Modbus client may write
     hosts: tuple[str, ...] = ()  # the API's only, as below: Host names it answers to beyond its address
-    max_connections: int = 64  # connections and requests served at once; more are answered 503
-    idle_timeout_s: float = 5.0  # an idle keep-alive connection is closed after this long
+    max_connections: int = 64  # connections served at once; a request on one more is answered 503
+    idle_timeout_s: float = 5.0  # a connection without a complete request this long is closed
 
 
 @dataclass(frozen=True)
