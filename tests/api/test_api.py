@@ -354,3 +354,15 @@ def test_an_internal_error_is_one_json_sentence_not_a_traceback(rt, monkeypatch)
     assert response.json() == {
         "detail": "internal error (KeyError: 'interval_us'); the runtime keeps running, see its log"
     }
+
+
+def test_the_api_writes_and_forces_variables_the_tag_server_exports_read_only(rt, running):
+    """[tags] writable limits Modbus clients; the engineer's API, behind its token, reaches every variable."""
+    tags = {t["name"]: t["access"] for t in running.get("/api/tags").json()["tags"]}
+    assert tags["DIVISOR"] == "ro" and tags["MOTOR"] == "rw"
+    assert running.put("/api/variables/divisor", json={"value": 4}).status_code == 202
+    rt.run_for(0.01)
+    assert running.get("/api/variables/q").json()["value"] == 25
+    assert running.put("/api/forced/divisor", json={"value": 5}).status_code == 200
+    rt.run_for(0.01)
+    assert running.get("/api/variables/q").json()["value"] == 20
