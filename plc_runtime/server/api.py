@@ -730,6 +730,9 @@ def serve(runtime: Runtime, token: ApiToken, endpoint: Endpoint | None = None) -
     try:
         family = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0][0]
         sock = socket.create_server((host, port), family=family)
+        # asyncio sets TCP_NODELAY only on sockets made with proto IPPROTO_TCP, which create_server's
+        # are not: without it each answer's body waited for the client's delayed ACK (40 ms)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     except OSError as exc:
         # create_server appends the address to strerror; a resolver error's errno is negative
         reason = os.strerror(exc.errno) if exc.errno and exc.errno > 0 else exc.strerror or str(exc)
