@@ -77,6 +77,7 @@ class Endpoint:
     port: int = 0
     word_order: str = "high_first"  # the tag server's only, as publish_ms
     publish_ms: float = 10.0  # the tag server's values are refreshed at most this often (0: every scan)
+    max_body_kb: int = 1024  # the engineering API's only: the largest request body it reads
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,7 @@ class _Reader:
             safe_outputs=self.safe_outputs(top.get("safe_outputs", {})),
             devices=devices,
             tags=self.endpoint(top.get("tags", {}), "tags", 5502, word_order=True),
-            api=self.endpoint(top.get("api", {}), "api", 8000),
+            api=self.api(top.get("api", {})),
             watch=self.get(top, "watch", "", bool, True),
             sim=self.sim(top.get("sim", {}), names),
             state_dir=self.base / state if (state := self.get(top, "state_dir", "", str)) else None,
@@ -263,7 +264,7 @@ class _Reader:
         return out
 
     def endpoint(self, data: Any, where: str, port: int, word_order: bool = False) -> Endpoint:
-        """[tags] (word_order=True: also word_order and publish_ms) or [api]."""
+        """[tags] (word_order=True: also word_order and publish_ms), or [api]'s host and port."""
         keys = ("host", "port", "word_order", "publish_ms") if word_order else ("host", "port")
         data = self.table(data, where, keys)
         order = self.get(data, "word_order", where, str, "high_first")
@@ -280,6 +281,15 @@ class _Reader:
             order,
             publish,
         )
+
+    def api(self, data: Any) -> Endpoint:
+        """[api]: host, port and max_body_kb (1..1048576)."""
+        data = self.table(data, "api", ("host", "port", "max_body_kb"))
+        limit = self.get(data, "max_body_kb", "api", int, 1024)
+        if not 1 <= limit <= 1 << 20:
+            raise self.fail("api.max_body_kb", f"is a size in KB from 1 to 1048576, got {limit}")
+        rest = {k: v for k, v in data.items() if k != "max_body_kb"}
+        return dataclasses.replace(self.endpoint(rest, "api", 8000), max_body_kb=limit)
 
     def location(self, text: str, where: str) -> Location:
         try:

@@ -33,6 +33,7 @@ from typing import Any
 
 from plc_runtime.engine import program as programs
 from plc_runtime.engine import retain as retain_store
+from plc_runtime.engine.compiling import CompileBusy, CompileWorker
 from plc_runtime.engine.deploys import Deployed, DeployStore, DeployStoreError, file_name
 from plc_runtime.engine.hooks import STATUS, Driver, Publisher
 from plc_runtime.engine.image import SIZES, ProcessImage, check_address, codec, copy_in, copy_out
@@ -148,6 +149,8 @@ class Runtime:
         self.generation = 0
         self._notes: list[str] = []  # the runtime's own warnings; the program's are in _loaded
         self._deploy_lock = threading.Lock()  # one deploy at a time (the API and the file watcher)
+        # Real time: compiles once the scan runs happen in worker processes (engine/compiling.py).
+        self._compiler = None if lockstep else CompileWorker()
         self._device_status: dict[str, dict[str, Any]] = {}  # as of the last I/O scan
         self.scheduling = "lockstep" if lockstep else "normal"
         self._opened = False
@@ -217,6 +220,8 @@ class Runtime:
             self._watchdog.close()
         if self._retain_writer is not None:
             self._retain_writer.close(self._retain_snapshot())
+        if self._compiler is not None:
+            self._compiler.close()
 
     def open(self) -> None:
         """Connect the drivers, restore RETAIN and start the scan thread, in STOP (start() does it too)."""
@@ -326,24 +331,37 @@ class Runtime:
     def sources(self) -> dict[str, str]:
         return dict(self._sources)
 
-    def validate(self, sources: Mapping[str, str]) -> list[Diagnostic]:
-        """Compile errors of the sources (files not given keep their running text); empty when clean."""
+    def validate(self, sources: Mapping[str, str], *, wait: bool = True) -> list[Diagnostic]:
+        """Compile errors of the sources (files not given keep their running text); empty when clean.
+
+        `wait=False`: CompileBusy instead of waiting while another compile runs (real time)."""
+        merged = {**self._sources, **sources}
         try:
-            self._load({**self._sources, **sources})
+            if self._compiling_apart:
+                assert self._compiler is not None
+                try:
+                    self._compiler.check(merged, self.project.run, wait)
+                except UnknownVariable as exc:
+                    raise self._unknown_run(exc, merged) from None
+            else:
+                self._load(merged)
         except CompileError as err:
             return err.diagnostics
         return []
 
-    def deploy(self, sources: Mapping[str, str]) -> DeployReport:
+    def deploy(self, sources: Mapping[str, str], *, wait: bool = True) -> DeployReport:
         """Compile, then swap between two scans keeping every variable whose name and type still match.
 
         Files not given keep their running text. On errors nothing changes and the report lists them.
+        `wait=False`: CompileBusy instead of waiting while another compile or deploy runs.
         """
-        with self._deploy_lock:
+        if not self._deploy_lock.acquire(blocking=wait):
+            raise CompileBusy("a deploy is running; try again when it has finished")
+        try:
             disk = self._deploys.disk(self._sources) if self._deploys is not None else {}  # started from
             merged = {**self._sources, **sources}
             try:
-                loaded = self._load(merged)
+                loaded = self._load(merged, wait)
             except CompileError as err:
                 report = DeployReport(False, err.diagnostics)
             else:
@@ -355,6 +373,8 @@ class Runtime:
                     deployed = Deployed(snapshot.time, self.generation, merged, disk, snapshot)
                 not_kept = self._keep(deployed)
                 report = DeployReport(True, [], kept, reset, [*loaded.warnings, *not_kept])
+        finally:
+            self._deploy_lock.release()
         self._emit({"event": "deploy", "ok": report.ok, "kept": report.kept, "reset": report.reset,
                     "warnings": report.warnings,
                     "diagnostics": [asdict(d) for d in report.diagnostics]})  # fmt: skip
@@ -404,15 +424,24 @@ class Runtime:
         self.generation = last.generation
         return dict(last.sources), loaded
 
-    def _load(self, sources: Mapping[str, str]) -> programs.Loaded:
+    @property
+    def _compiling_apart(self) -> bool:
+        """Compile in a worker process: real time, once the scan thread may be running."""
+        return self._compiler is not None and self._opened
+
+    def _load(self, sources: Mapping[str, str], wait: bool = True) -> programs.Loaded:
         """Compile and instantiate; a `run` naming nothing is reported like a compile error."""
         try:
+            if self._compiling_apart:
+                assert self._compiler is not None
+                return self._instantiate(self._compiler.build(sources, self.project.run, wait))
             return self._instantiate(load_sources(sources))
         except UnknownVariable as exc:
-            first = next(iter(sources), str(self.project.path))
-            raise CompileError(
-                [Diagnostic(first, 1, 1, f"{exc} (see run = ... in {self.project.path})")]
-            ) from None
+            raise self._unknown_run(exc, sources) from None
+
+    def _unknown_run(self, exc: UnknownVariable, sources: Mapping[str, str]) -> CompileError:
+        first = next(iter(sources), str(self.project.path))
+        return CompileError([Diagnostic(first, 1, 1, f"{exc} (see run = ... in {self.project.path})")])
 
     def _instantiate(self, app: Application) -> programs.Loaded:
         p = self.project

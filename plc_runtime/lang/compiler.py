@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import PurePath
+from types import CodeType
 
 from plc_runtime.lang import ast, ladder, plcopen
 from plc_runtime.lang.checker import check
@@ -27,13 +28,14 @@ FRONT_ENDS: dict[str, FrontEnd] = {".st": parse, ".ld": ladder.parse, ".xml": pl
 
 @dataclass
 class Compiled:
-    """A compiled project: the checked model, the generated Python and its live namespace."""
+    """A compiled project: the checked model, the generated Python, its code and live namespace."""
 
     project: Project
     python: str
     namespace: dict
     watchdog: Watchdog
     sources: dict[str, str]
+    code: CodeType
 
     def pou_class(self, name: str) -> type:
         """The class of a PROGRAM or FUNCTION_BLOCK (construct with `(clock, globals)`)."""
@@ -88,15 +90,29 @@ def build(sources: Mapping[str, str], library: Mapping[str, type]) -> Compiled:
         raise CompileError(diags.items, sources)
     try:
         python = generate(project)
-        watchdog = Watchdog()
-        namespace = dict(NAMESPACE, _wd=watchdog, __name__="plc_program")
-        namespace.update({library_name(name.upper()): cls for name, cls in library.items()})
-        exec(compile(python, "<plc program>", "exec"), namespace)  # noqa: S102 - our own generated code
+        code = compile(python, "<plc program>", "exec")
     except Exception as exc:  # noqa: BLE001
-        first = next(iter(project.pous.values()), None)
-        span = first.span if first else Span(next(iter(sources), "<input>"), 1, 1)
-        diag = Diagnostic.at(
-            span, f"internal compiler error while generating code ({type(exc).__name__}: {exc})"
-        )
-        raise CompileError([diag], sources) from exc
-    return Compiled(project, python, namespace, watchdog, sources)
+        raise _internal(project, sources, exc) from exc
+    return load(project, python, code, sources, library)
+
+
+def load(
+    project: Project, python: str, code: CodeType, sources: dict[str, str], library: Mapping[str, type]
+) -> Compiled:
+    """Run the module body of a compiled project (`build`'s last step, or a compile done elsewhere:
+    plc_runtime.engine.compiling); raises CompileError if it fails."""
+    watchdog = Watchdog()
+    namespace = dict(NAMESPACE, _wd=watchdog, __name__="plc_program")
+    namespace.update({library_name(name.upper()): cls for name, cls in library.items()})
+    try:
+        exec(code, namespace)  # noqa: S102 - our own generated code
+    except Exception as exc:  # noqa: BLE001
+        raise _internal(project, sources, exc) from exc
+    return Compiled(project, python, namespace, watchdog, sources, code)
+
+
+def _internal(project: Project, sources: Mapping[str, str], exc: Exception) -> CompileError:
+    first = next(iter(project.pous.values()), None)
+    span = first.span if first else Span(next(iter(sources), "<input>"), 1, 1)
+    diag = Diagnostic.at(span, f"internal compiler error while generating code ({type(exc).__name__}: {exc})")
+    return CompileError([diag], dict(sources))

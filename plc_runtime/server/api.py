@@ -32,6 +32,7 @@ from fastapi.responses import JSONResponse, Response
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from plc_runtime import __version__
+from plc_runtime.engine.compiling import CompileBusy
 from plc_runtime.engine.deploys import file_name
 from plc_runtime.engine.hooks import STATUS
 from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
@@ -42,6 +43,7 @@ from plc_runtime.lang import ladder
 from plc_runtime.lang.diagnostics import Diagnostic, format_diagnostic
 from plc_runtime.loader import UnknownVariable, VarEntry, default_library
 from plc_runtime.server import api_models as m
+from plc_runtime.server.limits import BodyLimit
 from plc_runtime.server.tagmap import TagMapError, TagSettings, WordOrder, tag_map, to_json
 
 TOKEN_ENV = "PLCLAB_API_TOKEN"  # when set, `serve` requires it as a bearer token (docs/engineering-api.md)
@@ -120,6 +122,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
             )
 
     changes = [Depends(require_token)]
+    app.add_middleware(BodyLimit, max_bytes=runtime.project.api.max_body_kb * 1024)
     _install_error_handlers(app)
 
     def status() -> m.StatusOut:
@@ -207,7 +210,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
     @app.post("/api/validate", response_model=m.ValidateOut, responses=BAD_VALUE, tags=["programs"])
     def validate(body: m.SourcesIn) -> m.ValidateOut:
         """Compile the given texts (other files as running) without deploying."""
-        diagnostics = runtime.validate(programs.to_runtime(body.sources))
+        diagnostics = compiling(runtime.validate, programs.to_runtime(body.sources))
         return m.ValidateOut(ok=not diagnostics, diagnostics=programs.diagnostics(diagnostics))
 
     @app.post(
@@ -223,7 +226,7 @@ def create_app(runtime: Runtime, token: str | None = None) -> FastAPI:
         On compile errors (422) the running program is unchanged and every error is listed."""
         sources = programs.to_runtime(body.sources)
         with deploying:
-            report = runtime.deploy(sources)
+            report = compiling(runtime.deploy, sources)
             generation = runtime.generation
         if not report.ok:
             diagnostics = programs.diagnostics(report.diagnostics)
@@ -471,6 +474,14 @@ def _user_errors() -> Iterator[None]:
         raise HTTPException(404, str(exc)) from None
     except ValueError as exc:
         raise HTTPException(422, str(exc)) from None
+
+
+def compiling(action: Callable[..., Any], sources: Mapping[str, str]) -> Any:
+    """`action(sources)` (validate or deploy) without waiting for another compile: 503 if one runs."""
+    try:
+        return action(sources, wait=False)
+    except CompileBusy as exc:
+        raise HTTPException(503, str(exc), headers={"Retry-After": "1"}) from None
 
 
 # ---- the live ladder view ----------------------------------------------------------------------------
