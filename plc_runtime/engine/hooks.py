@@ -92,3 +92,11 @@ class Driver(Protocol):
 
     def status(self) -> dict[str, object]:
         """ok (bool), state (text), errors, reconnects, last_error (text or "")."""
+
+    def supervise(self, safe: ProcessImage, budget_s: float) -> None:
+        """Guard the device against a stalled scan, from outside the runtime's process where it can:
+        when no outputs are handed over for `budget_s`, write the %Q values of `safe` to the device
+        (as an I/O module does on loss of its master). Given again after every deploy."""
+
+    def stalled(self) -> bool:
+        """True, once, after the guard found the scan stalled; it holds the safe outputs until then."""

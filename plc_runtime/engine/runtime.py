@@ -157,6 +157,7 @@ class Runtime:
         self._closing = threading.Event()
         self._thread: threading.Thread | None = None
         self._t0_ns = time.perf_counter_ns()
+        self._last_io_us = -1  # scan-clock time of the last I/O scan (real time; -1: none yet)
         self._world_us = 0
         self._now_us = 0
         self._deploys = deploys
@@ -240,6 +241,7 @@ class Runtime:
         for driver in self._drivers:
             driver.start()
             self._device_status[driver.name] = driver.status()
+        self._supervise()
         if not self.lockstep:
             self._thread = threading.Thread(target=self._loop, name="plc-scan", daemon=True)
             self._thread.start()
@@ -311,6 +313,7 @@ class Runtime:
             self._variables_cache = None
             if self._opened:
                 driver.start()
+                self._supervise()
 
     def attach(self, publisher: Publisher) -> None:
         """Call the publisher once per scan of the I/O task (see plc_runtime.engine.hooks)."""
@@ -457,6 +460,8 @@ class Runtime:
         self._variables_cache = None
         self._plan_forces()
         self.generation += 1
+        if self._opened:
+            self._supervise()
 
     def _install_tasks(self, loaded: programs.Loaded) -> None:
         old = {t.plan.name: t for t in self._tasks}
@@ -628,6 +633,8 @@ class Runtime:
         if io:
             for driver in self._drivers:
                 driver.read_inputs(self.image)
+            if not self.lockstep:
+                self._check_stall(task, time_us)
         copy_in(task.ins)
         if self._writes or (io and self._publishers):
             self._apply_writes(io)
@@ -681,8 +688,15 @@ class Runtime:
         self._emit({"event": "fault", "fault": {**asdict(self.fault), "message": str(self.fault)}})
 
     def _safe_outputs(self) -> None:
-        """Every %Q to 0 or to the project's [safe_outputs] value, handed to the devices at once."""
-        self.image.clear("Q")
+        """Every %Q to its safe value, handed to the devices at once."""
+        self._fill_safe(self.image)
+        for driver in self._drivers:
+            driver.write_outputs(self.image)
+
+    def _fill_safe(self, image: ProcessImage) -> None:
+        """Every %Q of `image` to 0 or to the project's [safe_outputs] value (in the bound variable's
+        encoding): what stop, fault and the devices' stall guard write."""
+        image.clear("Q")
         for text, value in self.project.safe_outputs.items():
             loc = Location.parse(text)
             binding = self._loaded.bindings.by_address.get(text)
@@ -691,9 +705,42 @@ class Runtime:
                 if binding
                 else codec("LREAL" if isinstance(value, float) else "LINT", loc.size)[1]
             )
-            self.image.set(loc, encode(value))
+            image.set(loc, encode(value))
+
+    # ---- scan-gap supervision -------------------------------------------------------------------------
+
+    def _stall_budget_us(self) -> tuple[int, int]:
+        """(budget, watchdog): the I/O task's scans start one interval apart, and a scan may run up
+        to its watchdog, so a gap longer than the interval plus the longest watchdog is a stall."""
+        watchdog = max(t.plan.watchdog_us for t in self._tasks)
+        return self._io_task.plan.interval_us + watchdog, watchdog
+
+    def _supervise(self) -> None:
+        """Give every device the safe outputs and the stall budget (after open and each deploy)."""
+        if self.lockstep:
+            return
+        safe = ProcessImage()
+        self._fill_safe(safe)
+        budget_us = self._stall_budget_us()[0]
         for driver in self._drivers:
-            driver.write_outputs(self.image)
+            driver.supervise(safe, budget_us / 1e6)
+
+    def _check_stall(self, task: _Task, time_us: int) -> None:
+        """At the start of an I/O scan: FAULT if this scan came too long after the last one (the
+        scan thread was stalled: the GIL held by another thread, the process stopped), or a device's
+        exchange found no outputs coming and has written the safe ones itself."""
+        guarded = [d.name for d in self._drivers if d.stalled()]
+        gap_us = time_us - self._last_io_us if self._last_io_us >= 0 else 0
+        self._last_io_us = time_us
+        budget_us, watchdog_us = self._stall_budget_us()
+        if (guarded or gap_us > budget_us) and self.state is State.RUN:
+            cause = (
+                f"no scan for {gap_us / 1000:.0f} ms (watchdog {watchdog_us / 1000:g} ms): "
+                "the scan thread was stalled"
+            )
+            if guarded:
+                cause += f"; device {', '.join(guarded)} wrote its safe outputs"
+            self._enter_fault(self._loaded.instance.name, 0, cause, task, time_us)
 
     def _flush(self) -> None:
         for driver in self._drivers:

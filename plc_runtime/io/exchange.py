@@ -6,6 +6,13 @@ outputs (written by the scan), inputs with the time they were read, and a status
 connect, wait for a wake-up (a hand-over of outputs) or the poll period, write the outputs, read
 the inputs. Any failure is comm loss: inputs cleared at once, status updated, reconnect with
 exponential backoff. End of file on stdin (the runtime stopped or died) ends the process.
+
+The exchange also guards the device against a stalled scan, which nothing inside the runtime's
+process can do (a thread there needs the GIL too): the scan hands outputs over on every scan of
+the I/O task, so when none come for longer than the budget the runtime gave (`Driver.supervise`:
+the I/O task's interval plus the longest watchdog), the exchange writes the device's safe outputs
+itself, as an I/O module does on loss of its master, counts a stall in the status and holds the
+safe outputs until the runtime has acknowledged it (the scan, running again, then goes to FAULT).
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import contextlib
 import logging
 import os
 import struct
+import sys
 import time
 from dataclasses import dataclass
 
@@ -22,8 +30,10 @@ from plc_runtime.project import Device
 
 BACKOFF_S = (0.1, 2.0)  # first and longest wait between reconnect attempts (doubling)
 ERROR_BYTES = 200
-STATUS = struct.Struct(f"<QBQQH{ERROR_BYTES}s")  # written seq, connected, errors, reconnects, error
+# written seq, connected, errors, reconnects, stalls, error
+STATUS = struct.Struct(f"<QBQQQH{ERROR_BYTES}s")
 STAMP = struct.Struct("<d")  # monotonic time of the inputs' read; 0.0: the device is down
+GUARD = struct.Struct("<dQ")  # stall budget in s (0: not guarded), stalls acknowledged; then safe words
 BIT_TABLES = ("coils", "discrete_inputs")
 
 
@@ -46,8 +56,8 @@ def words(spans: list[Span]) -> struct.Struct:
 
 
 def area_sizes(ins: list[Span], outs: list[Span]) -> list[int]:
-    """The shared memory's areas: outputs, inputs (with their stamp), status."""
-    return [words(outs).size, STAMP.size + words(ins).size, STATUS.size]
+    """The shared memory's areas: outputs, inputs (with their stamp), status, guard (the runtime's)."""
+    return [words(outs).size, STAMP.size + words(ins).size, STATUS.size, GUARD.size + words(outs).size]
 
 
 @dataclass(frozen=True)
@@ -64,12 +74,15 @@ class Exchange:
 
     def __init__(self, config: ExchangeConfig, segment: Segment) -> None:
         self.device, self.ins, self.outs = config.device, config.ins, config.outs
-        self.outputs, self.inputs, self.status_area = segment.areas
+        self.outputs, self.inputs, self.status_area, self.guard = segment.areas
         self.in_words, self.out_words = words(self.ins), words(self.outs)
         self.written = 0
         self.connected = False
-        self.errors = self.reconnects = 0
+        self.errors = self.reconnects = self.stalls = 0
         self.last_error = ""
+        self.handed = (0, time.monotonic())  # the last outputs' sequence number, and when it came
+        self.stalled_at = -1  # the sequence number a stall was counted at (another needs new outputs)
+        self.exchanged = 0.0  # when the last exchange began
 
     def run(self) -> None:
         from pymodbus.client import ModbusTcpClient
@@ -95,8 +108,10 @@ class Exchange:
                             break
                         backoff = min(backoff * 2, BACKOFF_S[1])
                         continue
-                if not wait(period):
+                if not wait(self._tick(period)):
                     break
+                if not self._due(period):
+                    continue
                 try:
                     self._exchange(client)
                 except Exception as exc:  # noqa: BLE001 - any failure is comm loss, reported in status
@@ -107,9 +122,42 @@ class Exchange:
             self.connected = False
             self._publish_status()
 
+    def _tick(self, period: float) -> float:
+        """How long to wait for a hand-over: the period, or a quarter of the stall budget."""
+        budget = GUARD.unpack_from(self.guard.read(GUARD.size)[1])[0]
+        return min(period, budget / 4) if budget else period
+
+    def _due(self, period: float) -> bool:
+        """Whether to exchange now: outputs handed over (poll_ms = 0: on every scan), the period
+        passed, or the scan just found stalled (no hand-over for longer than the budget)."""
+        seq, now = self.outputs.seq, time.monotonic()
+        handed = seq != self.handed[0]
+        if handed:
+            self.handed = (seq, now)
+        budget, acknowledged = GUARD.unpack_from(self.guard.read(GUARD.size)[1])
+        silent = now - self.handed[1]
+        stalled = bool(budget and seq and silent > budget and self.stalls == acknowledged)
+        if stalled and seq != self.stalled_at:
+            self.stalls += 1
+            self.stalled_at = seq
+            print(f"device {self.device.name}: no outputs from the scan for {silent * 1000:.0f} ms (budget "
+                  f"{budget * 1000:.0f} ms): the scan is stalled; writing the safe outputs",
+                  file=sys.stderr, flush=True)  # fmt: skip
+            return True
+        return (handed and not self.device.poll_ms) or now - self.exchanged >= period
+
+    def _guarded(self, raw: bytes) -> bytes:
+        """The outputs to write: the ones handed over, or the safe ones from a stall until the
+        runtime has acknowledged it."""
+        _, guard = self.guard.read()
+        acknowledged = GUARD.unpack_from(guard)[1]
+        return guard[GUARD.size :] if self.stalls > acknowledged else raw
+
     def _exchange(self, client) -> None:
         unit = self.device.unit_id
+        self.exchanged = time.monotonic()
         seq, raw = self.outputs.read()
+        raw = self._guarded(raw)
         if seq:  # outputs were handed over
             values = self.out_words.unpack(raw[: self.out_words.size])
             at = 0
@@ -155,7 +203,9 @@ class Exchange:
     def _publish_status(self) -> None:
         text = self.last_error.encode()[:ERROR_BYTES]
         self.status_area.write(
-            STATUS.pack(self.written, self.connected, self.errors, self.reconnects, len(text), text)
+            STATUS.pack(
+                self.written, self.connected, self.errors, self.reconnects, self.stalls, len(text), text
+            )
         )
 
 

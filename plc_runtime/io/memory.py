@@ -36,6 +36,12 @@ class MemoryDriver:
     def flush(self, timeout_s: float) -> bool:
         return True
 
+    def supervise(self, safe: ProcessImage, budget_s: float) -> None:
+        """Nothing to guard: the rig only moves when the lockstep scan advances it."""
+
+    def stalled(self) -> bool:
+        return False
+
     def read_inputs(self, image: ProcessImage) -> None:
         for block in self._ins:
             try:

@@ -11,6 +11,7 @@ and the exchange reconnects with exponential backoff; the latest outputs are wri
 first exchange after the reconnect. Inputs older than the device timeout (plus the poll period)
 count as lost too, even while the socket looks open. When the runtime's process ends, even by
 kill -9, the exchange process ends too (the plant's drive watchdog then stops the motor).
+While the scan is stalled, the exchange writes the safe outputs by itself (`supervise`, io/exchange.py).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import time
 
 from plc_runtime.engine.image import ProcessImage
 from plc_runtime.io.blocks import blocks
-from plc_runtime.io.exchange import STAMP, STATUS, ExchangeConfig, Span, area_sizes, words
+from plc_runtime.io.exchange import GUARD, STAMP, STATUS, ExchangeConfig, Span, area_sizes, words
 from plc_runtime.io.shared import Helper, Segment, start_helper
 from plc_runtime.project import Device
 
@@ -41,7 +42,10 @@ class ModbusTcpDriver:
         self._input_seq = 0
         self._inputs: list[list[int]] | None = None  # the latest good read, one list per input block
         self._last_ok = 0.0
-        self._status = (0, False, 0, 0, "")  # written seq, connected, errors, reconnects, last error
+        # written seq, connected, errors, reconnects, stalls, last error
+        self._status: tuple[int, bool, int, int, int, str] = (0, False, 0, 0, 0, "")
+        self._guard = (0.0, b"")  # the stall budget and safe output words given to the exchange
+        self._acknowledged = 0  # stalls the runtime has seen
 
     # ---- the scan side -----------------------------------------------------------------------------
 
@@ -53,6 +57,8 @@ class ModbusTcpDriver:
             area_sizes(self._in_spans, self._out_spans),
             lambda fd: ExchangeConfig(self.device, self._in_spans, self._out_spans, fd, self.priority),
         )
+        self._acknowledged = 0
+        self._write_guard()
         self._first_inputs()
 
     def _first_inputs(self) -> None:
@@ -66,6 +72,26 @@ class ModbusTcpDriver:
             self._take_inputs()
             if self._read_status()[2]:  # an error already: the first attempt failed
                 return
+
+    def supervise(self, safe: ProcessImage, budget_s: float) -> None:
+        values: list[int] = []
+        for block in blocks(self.device, safe)[1]:
+            values.extend(block.from_image())
+        self._guard = (budget_s, self._out_words.pack(*values))
+        self._write_guard()
+
+    def stalled(self) -> bool:
+        stalls = self._read_status()[4]
+        if stalls <= self._acknowledged:
+            return False
+        self._acknowledged = stalls
+        self._write_guard()
+        return True
+
+    def _write_guard(self) -> None:
+        if self._segment is not None:
+            budget, safe = self._guard
+            self._segment.areas[3].write(GUARD.pack(budget, self._acknowledged) + safe)
 
     def read_inputs(self, image: ProcessImage) -> None:
         self._take_inputs()
@@ -115,7 +141,7 @@ class ModbusTcpDriver:
         """Called at every I/O scan: one look at the inputs, the status area and the process."""
         self._take_inputs()
         alive = self._helper is not None and self._helper.alive
-        _, connected, errors, reconnects, last_error = self._read_status()
+        _, connected, errors, reconnects, _, last_error = self._read_status()
         fresh = time.monotonic() - self._last_ok <= self._stale_s
         ok = connected and self._inputs is not None and fresh and alive
         if self._helper is not None and not alive:
@@ -151,11 +177,11 @@ class ModbusTcpDriver:
             at += span.count
         self._inputs, self._last_ok = inputs, stamp
 
-    def _read_status(self) -> tuple[int, bool, int, int, str]:
+    def _read_status(self) -> tuple[int, bool, int, int, int, str]:
         if self._segment is not None:
             got = self._segment.areas[2].try_read()
             if got is not None:
-                written, connected, errors, reconnects, n, text = STATUS.unpack(got[1])
+                written, connected, errors, reconnects, stalls, n, text = STATUS.unpack(got[1])
                 error = text[:n].decode(errors="replace")
-                self._status = (written, bool(connected), errors, reconnects, error)
+                self._status = (written, bool(connected), errors, reconnects, stalls, error)
         return self._status
