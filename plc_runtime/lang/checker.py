@@ -23,6 +23,7 @@ from plc_runtime.lang.model import (
     TaskInfo,
     Var,
 )
+from plc_runtime.lang.nesting import too_deep
 from plc_runtime.lang.types import (
     ANY_INT,
     ANY_REAL,
@@ -81,6 +82,8 @@ class _Checker:
 
     def run(self) -> Project:
         for unit in self.units:
+            self.limit_nesting(unit)
+        for unit in self.units:
             for decl in unit.types:
                 self.declare_type(decl)
             for pou in unit.pous:
@@ -95,6 +98,24 @@ class _Checker:
             for conf in unit.configurations:
                 self.guard(conf.span, lambda conf=conf: self.configuration(conf))
         return self.project
+
+    def limit_nesting(self, unit: ast.Unit) -> None:
+        """Refuse what nests past lang/nesting.py's limits before any recursive pass walks it: a body
+        too deep is checked as empty, a declaration too deep is left out."""
+        for pou in unit.pous:
+            found = too_deep(pou.body)
+            if found:
+                self.error(*found)
+                pou.body = []
+        for name in ("pous", "types", "configurations"):
+            kept = []
+            for item in getattr(unit, name):
+                found = too_deep((item.return_type, item.sections) if isinstance(item, ast.Pou) else item)
+                if found:
+                    self.error(*found)
+                else:
+                    kept.append(item)
+            setattr(unit, name, kept)
 
     def guard(self, span: Span, action) -> None:
         """Run one checking step; an unexpected failure becomes a located diagnostic, not a traceback."""

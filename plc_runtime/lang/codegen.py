@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from plc_runtime.lang import ast
+from plc_runtime.lang.diagnostics import Span
 from plc_runtime.lang.functions import coerce, is_simple, wrap
 from plc_runtime.lang.model import PouInfo, Project, Var
 from plc_runtime.lang.types import (
@@ -102,10 +103,13 @@ class _Emitter:
         self.depth -= 1
 
 
-def generate(project: Project) -> str:
-    """The Python source of a whole project; it runs in a namespace holding `runtime.NAMESPACE`,
-    the watchdog as `_wd` and each library block as `lib_<NAME>` (see `compiler.build`)."""
-    return _Generator(project).module()
+def generate(project: Project) -> tuple[str, list[tuple[int, Span]]]:
+    """The Python source of a whole project, and where each statement's code begins in it (line,
+    statement), so that an error of Python's compile() can be told at the statement; the code runs
+    in a namespace holding `runtime.NAMESPACE`, the watchdog as `_wd` and each library block as
+    `lib_<NAME>` (see `compiler.build`)."""
+    gen = _Generator(project)
+    return gen.module(), gen.starts
 
 
 def expression(project: Project, pou: PouInfo, expr: ast.Expr) -> str:
@@ -126,6 +130,8 @@ class _Generator:
         self.locals: set[str] = set()
         self.loops: list[_Loop] = []
         self.real_store = "_to_real"
+        self.starts: list[tuple[int, Span]] = []  # (line of the module, statement) once generated
+        self._marks: list[tuple[int, Span]] = []  # (index in the body's lines, statement)
 
     # ---- module -------------------------------------------------------------------------------
 
@@ -150,6 +156,7 @@ class _Generator:
                 if key not in emitted:
                     emitted.add(key)
                     self.struct_class(name, st)
+        self.starts = [(len(structs.lines) + index + 1, span) for index, span in self._marks]
         return "\n".join(structs.lines + body.lines) + "\n"
 
     def globals_class(self, name: str, variables: list[Var]) -> None:
@@ -326,6 +333,7 @@ class _Generator:
 
     def statement(self, s: ast.Stmt) -> None:
         out = self.out
+        self._marks.append((len(out.lines), s.span))
         if isinstance(s, ast.Assign):
             if _binds_back(s.value):
                 result = self.function_call(s.value)

@@ -7,6 +7,7 @@ diagnostic too, so no Python traceback reaches the user.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import PurePath
@@ -89,8 +90,14 @@ def build(sources: Mapping[str, str], library: Mapping[str, type]) -> Compiled:
     if diags:
         raise CompileError(diags.items, sources)
     try:
-        python = generate(project)
+        python, starts = generate(project)
         code = compile(python, "<plc program>", "exec")
+    except SyntaxError as exc:  # one of Python's own limits, such as 200 nested parentheses
+        lines = [line for line, _ in starts]
+        at = bisect.bisect_right(lines, exc.lineno or 0) - 1
+        span = starts[at][1] if at >= 0 else Span(next(iter(sources), "<input>"), 1, 1)
+        message = f"statement too complex to compile ({exc.msg}): split it, e.g. with a temporary variable"
+        raise CompileError([Diagnostic.at(span, message)], sources) from None
     except Exception as exc:  # noqa: BLE001
         raise _internal(project, sources, exc) from exc
     return load(project, python, code, sources, library)

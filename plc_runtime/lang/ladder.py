@@ -20,6 +20,7 @@ from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.functions import lookup
 from plc_runtime.lang.lexer import Token, tokenize
+from plc_runtime.lang.nesting import MAX_EXPRESSION_DEPTH
 from plc_runtime.lang.parser import TOP_LEVEL, ParseError, Parser, describe
 
 CONTACTS = {"XIC": False, "XIO": True}  # instruction -> negated
@@ -28,6 +29,7 @@ COMPARES = {"EQU": "=", "NEQ": "<>", "GRT": ">", "GEQ": ">=", "LES": "<", "LEQ":
 BIT_OPERAND = frozenset([*CONTACTS, *COILS, "ONS"])
 INSTRUCTIONS = frozenset([*CONTACTS, *COILS, *COMPARES, "ONS", "LIM", "MOV", "CPT"])
 TEMP_PREFIX = "_RUNG"
+STABLE_EVERY = 32  # elements of a path (or legs of a branch) whose power is then kept in a temporary
 _COMMENT = re.compile(r"\(\*(.*?)\*\)|/\*(.*?)\*/|//([^\n]*)", re.DOTALL)
 
 # ---- the rung tree as written -----------------------------------------------------------------
@@ -88,6 +90,7 @@ class _LadderParser(Parser):
     def __init__(self, source: str, path: str, diags: Diagnostics) -> None:
         super().__init__(tokenize(source, path, diags), path, diags)
         self.source = source
+        self.branches = 0  # branches open around the element being read
         self.line_starts = [0] + [m.end() for m in re.finditer("\n", source)]
 
     def offset(self, tok: Token, end: bool = False) -> int:
@@ -162,11 +165,17 @@ class _LadderParser(Parser):
 
     def branch(self, rung_start: Token) -> Branch:
         opener = self.advance()
-        paths = [self.elements(opener, rung_start)]
-        while self.accept_op(","):
-            paths.append(self.elements(opener, rung_start))
-        self.expect_op("]", "to close the branch")
-        return Branch(paths, opener.span)
+        self.branches += 1
+        try:
+            if self.branches > MAX_EXPRESSION_DEPTH:
+                raise ParseError(opener.span, f"branches nested deeper than {MAX_EXPRESSION_DEPTH} levels")
+            paths = [self.elements(opener, rung_start)]
+            while self.accept_op(","):
+                paths.append(self.elements(opener, rung_start))
+            self.expect_op("]", "to close the branch")
+            return Branch(paths, opener.span)
+        finally:
+            self.branches -= 1
 
     def instruction(self) -> Instr:
         name = self.advance()
@@ -327,17 +336,25 @@ class _Lowering:
             last = tail and k == len(elements) - 1
             lower_element = self.branch if isinstance(el, Branch) else self.instr
             power = lower_element(el, power, last)
+            if k % STABLE_EVERY == STABLE_EVERY - 1:
+                power = self.stable(power)  # a long rung stays a chain of short expressions
         return power
+
+    def any_of(self, legs: list[ast.Expr]) -> ast.Expr:
+        """The OR of the legs of a branch, kept short as `path` keeps a series short."""
+        result = legs[0]
+        for k, leg in enumerate(legs[1:], 1):
+            result = _or(result, leg)
+            if k % STABLE_EVERY == STABLE_EVERY - 1:
+                result = self.stable(result)
+        return result
 
     def branch(self, br: Branch, power: ast.Expr, tail: bool) -> ast.Expr:
         if not any(has_output(p) for p in br.paths):
             legs = [self.path(p, _true(br.span), tail=False) for p in br.paths]
             if any(_is_true(leg) for leg in legs):
                 return power
-            cond = legs[0]
-            for leg in legs[1:]:
-                cond = _or(cond, leg)
-            return _and(power, cond)
+            return _and(power, self.any_of(legs))
         power = self.stable(power)
         legs = []
         for k, p in enumerate(br.paths):
@@ -345,10 +362,7 @@ class _Lowering:
             legs.append(self.stable(leg) if k < len(br.paths) - 1 and not tail else leg)
         if any(_is_true(leg) for leg in legs):
             return power
-        result = legs[0]
-        for leg in legs[1:]:
-            result = _or(result, leg)
-        return result
+        return self.any_of(legs)
 
     # ---- instructions -------------------------------------------------------------------------
 

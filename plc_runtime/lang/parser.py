@@ -2,6 +2,9 @@
 
 A syntax error names what was expected and what was found; the parser then skips to the next `;`
 (or the end of the enclosing block) and carries on, so one run reports every error in the file.
+Nesting past lang/nesting.py's limits is such an error, at the token that passes the limit, so
+the parser's own recursion stays far from Python's (binary operators are read by precedence
+climbing: one call per nesting level, not one per precedence level).
 """
 
 from __future__ import annotations
@@ -9,6 +12,14 @@ from __future__ import annotations
 from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import Token, tokenize
+from plc_runtime.lang.nesting import (
+    BLOCKS,
+    EXPRESSIONS,
+    LOOPS,
+    MAX_BLOCK_DEPTH,
+    MAX_EXPRESSION_DEPTH,
+    MAX_LOOP_DEPTH,
+)
 
 SECTION_KINDS = ("VAR", "VAR_INPUT", "VAR_OUTPUT", "VAR_IN_OUT", "VAR_TEMP", "VAR_GLOBAL", "VAR_EXTERNAL")
 _POU_END = {"PROGRAM": "END_PROGRAM", "FUNCTION_BLOCK": "END_FUNCTION_BLOCK", "FUNCTION": "END_FUNCTION"}
@@ -68,6 +79,9 @@ class _Parser:
         self.pos = 0
         self.path = path
         self.diags = diags
+        self.nesting = 0  # binary() calls open: expression levels being read
+        self.blocks = 0  # IF, CASE and loops open around the statement being read
+        self.loops = 0
 
     # ---- token helpers ------------------------------------------------------------------------
 
@@ -463,6 +477,22 @@ class _Parser:
 
     def statement(self) -> ast.Stmt:
         tok = self.tok
+        if tok.kind != "KW" or tok.value not in _OPENERS:
+            return self.simple_statement()
+        loop = tok.value in ("FOR", "WHILE", "REPEAT")
+        self.blocks += 1
+        self.loops += loop
+        try:
+            if self.blocks > MAX_BLOCK_DEPTH or self.loops > MAX_LOOP_DEPTH:
+                self.advance()  # as any error inside the block: recovery skips to its end
+                raise _SyntaxError(tok.span, BLOCKS if self.blocks > MAX_BLOCK_DEPTH else LOOPS)
+            return self.simple_statement()
+        finally:
+            self.blocks -= 1
+            self.loops -= loop
+
+    def simple_statement(self) -> ast.Stmt:
+        tok = self.tok
         if self.accept_op(";"):
             return ast.Empty(tok.span)
         if tok.kind == "KW":
@@ -577,7 +607,7 @@ class _Parser:
     # ---- expressions (IEC precedence, lowest first) -------------------------------------------
 
     def expression(self) -> ast.Expr:
-        return self.binary_level(0)
+        return self.binary(0)
 
     _LEVELS = (
         ("OR",),
@@ -589,34 +619,42 @@ class _Parser:
         ("*", "/", "MOD"),
         ("**",),
     )
+    _LEVEL_OF = {op: level for level, ops in enumerate(_LEVELS) for op in ops}
 
-    def binary_level(self, level: int) -> ast.Expr:
-        if level == len(self._LEVELS):
-            return self.unary()
-        ops = self._LEVELS[level]
-        left = self.binary_level(level + 1)
-        while (self.tok.kind in ("KW", "OP")) and self.tok.value in ops:
-            op_tok = self.advance()
-            op = "AND" if op_tok.value == "&" else op_tok.value
-            right = self.binary_level(level + 1)
-            left = ast.Binary(op_tok.span, op, left, right)
-        return left
+    def binary(self, level: int) -> ast.Expr:
+        """The operators of precedence `level` and above, left-associative."""
+        self.nesting += 1
+        try:
+            if self.nesting > MAX_EXPRESSION_DEPTH:
+                raise _SyntaxError(self.tok.span, EXPRESSIONS)
+            left = self.unary()
+            while self.tok.kind in ("KW", "OP") and self._LEVEL_OF.get(self.tok.value, -1) >= level:
+                op_tok = self.advance()
+                op = "AND" if op_tok.value == "&" else op_tok.value
+                right = self.binary(self._LEVEL_OF[op_tok.value] + 1)
+                left = ast.Binary(op_tok.span, op, left, right)
+            return left
+        finally:
+            self.nesting -= 1
 
     def unary(self) -> ast.Expr:
-        tok = self.tok
-        if self.at_op("-", "+") or self.at_kw("NOT"):
-            self.advance()
-            operand = self.unary()
+        """Prefix operators (read in a loop, however many), then a primary expression."""
+        signs: list[Token] = []
+        while self.at_op("-", "+") or self.at_kw("NOT"):
+            signs.append(self.advance())
+        node = self.primary()
+        for tok in reversed(signs):
             if (
                 tok.value == "-"
-                and isinstance(operand, ast.Literal)
-                and isinstance(operand.value, int | float)
-                and not isinstance(operand.value, bool)
-                and operand.type_name is None
+                and isinstance(node, ast.Literal)
+                and isinstance(node.value, int | float)
+                and not isinstance(node.value, bool)
+                and node.type_name is None
             ):
-                return ast.Literal(tok.span, -operand.value)
-            return ast.Unary(tok.span, tok.value, operand)
-        return self.primary()
+                node = ast.Literal(tok.span, -node.value)
+            else:
+                node = ast.Unary(tok.span, tok.value, node)
+        return node
 
     def primary(self) -> ast.Expr:
         tok = self.tok

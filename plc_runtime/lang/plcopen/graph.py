@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterator
 from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.functions import lookup
+from plc_runtime.lang.nesting import MAX_EXPRESSION_DEPTH
 from plc_runtime.lang.plcopen.tree import Node
 
 _SIDE_EFFECTS = ("coil", "outVariable", "block")
@@ -136,6 +137,9 @@ class Graph:
         key = node.attrs.get("localId", "")
         if key in self.active:
             self.diags.error(node.span, f"<{node.tag}> {key} feeds itself through a loop of connections")
+            return _false(node.span)
+        if len(self.active) >= MAX_EXPRESSION_DEPTH:  # read recursively: the chain's length is the depth
+            self.diags.error(node.span, f"elements chained deeper than {MAX_EXPRESSION_DEPTH} connections")
             return _false(node.span)
         self.active.add(key)
         try:
