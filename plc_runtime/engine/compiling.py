@@ -10,8 +10,10 @@ what loading needs: the checked model without statement bodies (pickled in CHUNK
 so each `pickle.load` in the runtime's process is short and the scan gets the GIL in between)
 and the marshalled code object, so the runtime only unmarshals it and runs the module body.
 
-One compile at a time (`CompileBusy` for a caller that does not wait), at most `timeout_s` each:
-a worker that takes longer is killed and the compile reported as an error. Each worker serves
+One compile at a time (`CompileBusy` for a caller that does not wait), each bounded twice: by the
+processor time it may use (`cpu_s`, a limit the kernel enforces, the same on a busy machine as
+on an idle one) and by how long a caller waits for it (`timeout_s`); a worker over either is
+killed and the compile reported as an error. Each worker serves
 one compile and ends, which gives its memory back; the next one is started at once, so it has
 imported the compiler before the next request comes.
 """
@@ -21,9 +23,12 @@ from __future__ import annotations
 import contextlib
 import io
 import marshal
+import math
 import os
 import pickle
+import resource
 import select
+import signal
 import struct
 import subprocess
 import sys
@@ -38,7 +43,8 @@ from plc_runtime.lang.diagnostics import CompileError, Diagnostic
 from plc_runtime.lang.model import Project
 from plc_runtime.loader import Application, UnknownVariable, default_library, load_sources
 
-COMPILE_TIMEOUT_S = 30.0  # a 1 MB program (the API's default body limit) compiles in about 3 s
+COMPILE_CPU_S = 30  # processor time; a 1 MB program (the API's default body limit) needs about 3 s
+COMPILE_TIMEOUT_S = 120.0  # waiting time: the worker runs at nice COMPILE_NICE, slow on a busy machine
 COMPILE_NICE = 10  # below the runtime's threads and the rest of the machine
 CHUNK = 200  # objects per pickle piece: a few hundred µs of `pickle.load` each
 FRAME = struct.Struct("<Q")
@@ -53,6 +59,7 @@ class Request:
     sources: dict[str, str]
     run: str | None  # the project's `run`, checked like a deploy checks it
     program: bool  # True: send the program back (a deploy); False: only the diagnostics
+    cpu_s: int  # processor time the compile may use
 
 
 @dataclass(frozen=True)
@@ -134,6 +141,10 @@ def main() -> None:
     if len(header) < FRAME.size:
         return  # the runtime ended, or closed a spare worker
     request = pickle.loads(stdin.read(FRAME.unpack(header)[0]))
+    with contextlib.suppress(OSError, ValueError):  # SIGXCPU past the limit, SIGKILL a second later
+        used = resource.getrusage(resource.RUSAGE_SELF)
+        limit = math.ceil(used.ru_utime + used.ru_stime) + request.cpu_s
+        resource.setrlimit(resource.RLIMIT_CPU, (limit, limit + 1))
     data = pickle.dumps(serve(request), protocol=pickle.HIGHEST_PROTOCOL)
     stdout.write(FRAME.pack(len(data)) + data)
     stdout.flush()
@@ -145,19 +156,20 @@ def main() -> None:
 class CompileWorker:
     """Compiles in worker processes, one compile at a time, `timeout_s` at most each."""
 
-    def __init__(self, timeout_s: float = COMPILE_TIMEOUT_S) -> None:
+    def __init__(self, timeout_s: float = COMPILE_TIMEOUT_S, cpu_s: int = COMPILE_CPU_S) -> None:
         self.timeout_s = timeout_s
+        self.cpu_s = cpu_s
         self._lock = threading.Lock()
         self._proc: subprocess.Popen | None = None  # the next worker, started ahead
         self.library = default_library()
 
     def check(self, sources: Mapping[str, str], run: str | None, wait: bool = True) -> None:
         """Raise CompileError (every diagnostic) or UnknownVariable (`run`), as loading would."""
-        self._compile(Request(dict(sources), run, False), wait)
+        self._compile(Request(dict(sources), run, False, self.cpu_s), wait)
 
     def build(self, sources: Mapping[str, str], run: str | None, wait: bool = True) -> Application:
         """The compiled application, loaded here; raises like `check`."""
-        reply = self._compile(Request(dict(sources), run, True), wait)
+        reply = self._compile(Request(dict(sources), run, True, self.cpu_s), wait)
         model = loads_chunked(reply.model)
         code = marshal.loads(reply.code)
         compiled: Compiled = load(model, reply.python.decode(), code, dict(sources), self.library)
@@ -202,7 +214,10 @@ class CompileWorker:
             ) from None
         except (OSError, EOFError, struct.error, pickle.UnpicklingError) as exc:
             proc.kill()
-            why = f"the compiler process ended ({exc or 'exit ' + str(proc.poll())})"
+            if proc.wait() == -signal.SIGXCPU:
+                why = f"it needed more than {self.cpu_s} s of processor time"
+            else:
+                why = f"the compiler process ended ({exc})"
             raise CompileError([self._failure(request, why)]) from None
         finally:
             self._stop(proc)

@@ -75,6 +75,15 @@ def test_a_compile_over_the_time_limit_is_stopped_and_the_next_one_works(worker)
     worker.check({"main.st": BENCH}, None)
 
 
+def test_a_compile_over_its_processor_time_is_stopped(worker):
+    worker.cpu_s = 1
+    with pytest.raises(CompileError) as err:
+        worker.check({"big.st": big_program(4000)}, None)
+    assert [str(d.message) for d in err.value.diagnostics] == [
+        "compile stopped: it needed more than 1 s of processor time; nothing was changed"
+    ]
+
+
 def test_a_second_compile_that_does_not_wait_is_refused_while_one_runs(worker):
     started = threading.Event()
 
