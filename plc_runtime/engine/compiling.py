@@ -161,6 +161,8 @@ class CompileWorker:
         self.cpu_s = cpu_s
         self._lock = threading.Lock()
         self._proc: subprocess.Popen | None = None  # the next worker, started ahead
+        self._running: subprocess.Popen | None = None  # the worker of the compile under way
+        self._closed = False
         self.library = default_library()
 
     def check(self, sources: Mapping[str, str], run: str | None, wait: bool = True) -> None:
@@ -176,8 +178,15 @@ class CompileWorker:
         return Application(compiled)
 
     def close(self) -> None:
+        """End the workers at once, a compile under way included (its caller gets an error)."""
+        self._closed = True
+        running = self._running
+        if running is not None:
+            running.kill()
         with self._lock:
-            self._end()
+            if self._proc is not None:
+                self._stop(self._proc)
+                self._proc = None
 
     def _compile(self, request: Request, wait: bool) -> Reply:
         if not self._lock.acquire(blocking=wait):
@@ -196,8 +205,10 @@ class CompileWorker:
     def _ask(self, request: Request) -> Reply:
         """Hand the request to the worker started ahead, read its reply, start the next worker."""
         deadline = time.monotonic() + self.timeout_s
+        if self._closed:
+            raise CompileError([self._failure(request, "the runtime is closing")])
         proc = self._proc if self._proc is not None and self._proc.poll() is None else self._start()
-        self._proc = None
+        self._proc, self._running = None, proc
         try:
             data = pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL)
             if self._read(proc, 1, deadline) != b"R":
@@ -220,9 +231,11 @@ class CompileWorker:
                 why = f"the compiler process ended ({exc})"
             raise CompileError([self._failure(request, why)]) from None
         finally:
+            self._running = None
             self._stop(proc)
-            with contextlib.suppress(OSError):
-                self._proc = self._start()
+            if not self._closed:
+                with contextlib.suppress(OSError):
+                    self._proc = self._start()
         return reply
 
     @staticmethod
@@ -267,11 +280,6 @@ class CompileWorker:
             proc.wait()
         assert proc.stdout is not None
         proc.stdout.close()
-
-    def _end(self) -> None:
-        if self._proc is not None:
-            self._stop(self._proc)
-            self._proc = None
 
 
 if __name__ == "__main__":  # run the package's copy, whose classes the pickled request names
