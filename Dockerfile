@@ -3,6 +3,7 @@ FROM python:3.11-slim
 WORKDIR /app
 COPY pyproject.toml README.md LICENSE ./
 COPY plc_runtime ./plc_runtime
+COPY modbus_server ./modbus_server
 COPY plant_sim ./plant_sim
 COPY hmi_web ./hmi_web
 RUN pip install --no-cache-dir .

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import logging
+import math
 import signal
 import sys
 import time
 
+from modbus_server.server import Limits, log_to_stderr
 from plant_sim.config import ConfigError, RigConfig, load_config
 from plant_sim.device import Device
 from plant_sim.iomap import register_map
@@ -31,6 +32,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--port", type=int, default=5020, help="TCP port (default 5020; 0 = any free port)")
     parser.add_argument(
         "--theta0-deg", type=float, metavar="D", help="initial rod angle, 0 upright, 180 hanging"
+    )
+    parser.add_argument(
+        "--max-connections",
+        type=int,
+        default=Limits.max_connections,
+        metavar="N",
+        help="Modbus clients served at a time; one more is closed at once "
+        f"(default {Limits.max_connections})",
+    )
+    parser.add_argument(
+        "--idle-timeout",
+        type=float,
+        default=Limits.idle_timeout_s,
+        metavar="S",
+        help="close a client that sends no request for S seconds "
+        f"(default {Limits.idle_timeout_s:g}; 0: never)",
     )
     parser.add_argument("--print-map", action="store_true", help="print the rig's register map and exit")
     parser.set_defaults(handler=run)
@@ -56,12 +73,20 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.port <= 65535:
         print(f"{PROG}: --port {args.port} is not a TCP port (0..65535)", file=sys.stderr)
         return 2
-    # The server's own warnings (a failed bind, a dropped client) are reported here in plain words.
-    logging.getLogger("pymodbus").setLevel(logging.ERROR)
-    return asyncio.run(run_server(config, args.host, args.port))
+    if args.max_connections < 1:
+        print(f"{PROG}: --max-connections {args.max_connections} must be 1 or more", file=sys.stderr)
+        return 2
+    if not (math.isfinite(args.idle_timeout) and args.idle_timeout >= 0):
+        print(
+            f"{PROG}: --idle-timeout {args.idle_timeout:g} must be 0 (never) or more seconds", file=sys.stderr
+        )
+        return 2
+    log_to_stderr()  # one line per client event (connected, refused, bad frame, ...), rate-limited
+    limits = Limits(args.max_connections, args.idle_timeout)
+    return asyncio.run(run_server(config, args.host, args.port, limits))
 
 
-async def run_server(config: RigConfig, host: str, port: int) -> int:
+async def run_server(config: RigConfig, host: str, port: int, limits: Limits) -> int:
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGTERM, signal.SIGINT):
@@ -76,7 +101,7 @@ async def run_server(config: RigConfig, host: str, port: int) -> int:
         )
 
     try:
-        await serve(device, host, port, stop, listening)
+        await serve(device, host, port, stop, listening, limits)
     except OSError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
         return 1

@@ -75,9 +75,11 @@ class Retain:
 class Endpoint:
     host: str = "127.0.0.1"
     port: int = 0
-    word_order: str = "high_first"  # the tag server's only, as publish_ms
+    word_order: str = "high_first"  # the tag server's only, as publish_ms, max_connections, idle_timeout_s
     publish_ms: float = 10.0  # the tag server's values are refreshed at most this often (0: every scan)
     max_body_kb: int = 1024  # the engineering API's only: the largest request body it reads
+    max_connections: int = 16  # Modbus clients served at a time; one more is closed at once
+    idle_timeout_s: float = 60.0  # a client that sends no request for this long is closed (0: never)
 
 
 @dataclass(frozen=True)
@@ -264,8 +266,11 @@ class _Reader:
         return out
 
     def endpoint(self, data: Any, where: str, port: int, word_order: bool = False) -> Endpoint:
-        """[tags] (word_order=True: also word_order and publish_ms), or [api]'s host and port."""
-        keys = ("host", "port", "word_order", "publish_ms") if word_order else ("host", "port")
+        """[tags] (word_order=True: also word_order, publish_ms, max_connections, idle_timeout_s), or
+        [api]'s host and port."""
+        keys = ("host", "port")
+        if word_order:
+            keys += ("word_order", "publish_ms", "max_connections", "idle_timeout_s")
         data = self.table(data, where, keys)
         order = self.get(data, "word_order", where, str, "high_first")
         if order not in WORD_ORDERS:
@@ -275,11 +280,21 @@ class _Reader:
             raise self.fail(
                 f"{where}.publish_ms", f"is 0 (every scan) or a period up to 1000 ms, got {publish}"
             )
+        connections = self.get(data, "max_connections", where, int, 16)
+        if not 1 <= connections <= 1024:
+            raise self.fail(f"{where}.max_connections", f"is 1..1024 clients at a time, got {connections}")
+        idle = self.get(data, "idle_timeout_s", where, (int, float), 60.0)
+        if not 0 <= idle <= 86400:
+            raise self.fail(
+                f"{where}.idle_timeout_s", f"is 0 (never) or a time up to 86400 s (a day), got {idle}"
+            )
         return Endpoint(
             self.get(data, "host", where, str, "127.0.0.1"),
             self.port(data, "port", where, port),
             order,
             publish,
+            max_connections=connections,
+            idle_timeout_s=idle,
         )
 
     def api(self, data: Any) -> Endpoint:

@@ -277,11 +277,13 @@ def _print_event(event: dict) -> None:
 
 def start_tag_server(runtime: Runtime, project: Project) -> Closer:
     """The Modbus TCP tag server (docs/tag-server.md), published once per I/O-task scan."""
+    from modbus_server.server import Limits
     from plc_runtime.server.modbus_tags import TagServer
     from plc_runtime.server.tagmap import TagSettings, WordOrder
 
     settings = TagSettings(WordOrder(project.tags.word_order))
-    server = TagServer(settings, frozen_s=FROZEN_S, publish_s=project.tags.publish_ms / 1000)
+    limits = Limits(project.tags.max_connections, project.tags.idle_timeout_s)
+    server = TagServer(settings, frozen_s=FROZEN_S, publish_s=project.tags.publish_ms / 1000, limits=limits)
     host, port = server.start(project.tags.host, project.tags.port)
     runtime.attach(server)
     print(f"runtime: tag server (Modbus TCP) on {host}:{port}", flush=True)

@@ -1,12 +1,12 @@
-"""The runtime's Modbus TCP tag server: pymodbus in its own process, fed from the scan's TagImage.
+"""The runtime's Modbus TCP tag server: modbus_server in its own process, fed from the scan's TagImage.
 
 The engine's scan thread calls `publish` and `drain_writes` (it is the engine's `Publisher`):
 publish packs the tables (server/tagimage.py) and copies them into shared memory, and hands the
 tag map over after each deploy; drain_writes takes the writes the server process has accepted.
 The server process (server/tag_process.py) answers every request, so Modbus clients polling as
-fast as they can cost the scan's process nothing. plant_sim/server.py fronts its I/O module in
-the same way; the two stay separate because plant_sim imports nothing of plc_runtime and the
-runtime must not depend on the simulator.
+fast as they can cost the scan's process nothing. plant_sim/server.py fronts its I/O module with
+the same modbus_server; neither imports the other (plant_sim imports nothing of plc_runtime and
+the runtime does not depend on the simulator).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import time
 
+from modbus_server.server import DEFAULT_LIMITS, Limits
 from plc_runtime.engine.hooks import RuntimeView
 from plc_runtime.io.shared import Helper, Segment, start_helper
 from plc_runtime.server.tag_process import BEAT, TABLE_HEAD, TagProcessConfig, area_sizes
@@ -33,15 +34,21 @@ class TagServer:
     `publish_s`: the values are refreshed at most this often (0: at every publish call, i.e. every
     scan of the I/O task); a new program's map is published at once. `frozen_s`: when nothing has
     been published for that long, requests wait unanswered until the next publish, as a frozen
-    PLC's would (None: always answer, e.g. for a server published by hand).
+    PLC's would (None: always answer, e.g. for a server published by hand). `limits`: clients at
+    a time and their idle timeout.
     """
 
     def __init__(
-        self, settings: TagSettings | None = None, frozen_s: float | None = None, publish_s: float = 0.0
+        self,
+        settings: TagSettings | None = None,
+        frozen_s: float | None = None,
+        publish_s: float = 0.0,
+        limits: Limits = DEFAULT_LIMITS,
     ) -> None:
         self.image = TagImage(settings)
         self.frozen_s = frozen_s
         self.publish_s = publish_s
+        self.limits = limits
         self._published = -publish_s
         self.address: tuple[str, int] | None = None
         self._helper: Helper | None = None
@@ -97,7 +104,7 @@ class TagServer:
             "plc_runtime.server.tag_process",
             "tag server",
             area_sizes(),
-            lambda fd: TagProcessConfig(host, port, self.image.settings, fd, self.frozen_s),
+            lambda fd: TagProcessConfig(host, port, self.image.settings, fd, self.frozen_s, self.limits),
         )
         if not answer.startswith("bound "):
             helper.close(STOP_TIMEOUT_S)

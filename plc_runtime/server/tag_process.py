@@ -1,20 +1,21 @@
-"""The tag server's own process (`python -m plc_runtime.server.tag_process`): pymodbus over the tags.
+"""The tag server's own process (`python -m plc_runtime.server.tag_process`): Modbus TCP over the tags.
 
 Started by server/modbus_tags.py. The runtime hands over the tag map as a message on stdin
 (on start and after each deploy) and each published table through shared memory (io/shared.py,
 one area per table: generation, length, bytes); this process answers Modbus requests from its
 own TagImage, refreshed from those areas at each request, and passes every accepted write back
-as a JSON line on stdout. With `frozen_s` set, a runtime that has not published for that long
-is frozen and requests wait until it publishes again. Refusals are Modbus exceptions (02 not a
-writable tag's address, 03 part of a tag or a value its type refuses), never a crash. End of
-file on stdin (the runtime stopped or died) closes the listener and ends the process.
+as a JSON line on stdout. What the server checks itself (function codes, quantities, connections,
+its log lines on stderr) is modbus_server's, the same as the plant's. With `frozen_s` set, a
+runtime that has not published for that long is frozen and requests wait until it publishes
+again. Refusals are Modbus exceptions (02 not a writable tag's address, 03 part of a tag or a
+value its type refuses), never a crash. End of file on stdin (the runtime stopped or died)
+closes the listener and ends the process.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
-import logging
 import os
 import struct
 import threading
@@ -22,26 +23,12 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pymodbus.constants import ExcCodes
-from pymodbus.datastore import ModbusServerContext
-from pymodbus.server import ModbusTcpServer
-
+from modbus_server.protocol import Table as ModbusTable
+from modbus_server.server import DEFAULT_LIMITS, Limits, Server, log_to_stderr
 from plc_runtime.io.shared import Area, Segment, helper_config, messages, say
 from plc_runtime.server.tagimage import TagImage
 from plc_runtime.server.tagmap import Table, TagDef, TagSettings
 
-FUNCTION_TABLES = {
-    1: Table.COIL,
-    5: Table.COIL,
-    15: Table.COIL,
-    2: Table.DISCRETE_INPUT,
-    4: Table.INPUT_REGISTER,
-    3: Table.HOLDING_REGISTER,
-    6: Table.HOLDING_REGISTER,
-    16: Table.HOLDING_REGISTER,
-    22: Table.HOLDING_REGISTER,
-    23: Table.HOLDING_REGISTER,
-}
 TABLE_HEAD = struct.Struct("<QQQ")  # generation, bytes, write batches the runtime had taken in
 TABLE_BYTES = {table: 65536 * (1 if table.bits else 2) for table in Table}
 BEAT = struct.Struct("<d")  # monotonic time of the last publish
@@ -62,6 +49,7 @@ class TagProcessConfig:
     settings: TagSettings
     segment: int  # file descriptor of the shared memory, inherited
     frozen_s: float | None = None  # no publish for this long: requests wait (a frozen PLC)
+    limits: Limits = DEFAULT_LIMITS  # connections and idle timeout ([tags] max_connections, idle_timeout_s)
 
 
 class SharedTags:
@@ -139,49 +127,40 @@ class SharedTags:
         return True
 
 
-class _TagContext(ModbusServerContext):
-    """A pymodbus server context answering from the shared tags, for any unit id.
+TABLES = {
+    ModbusTable.COILS: Table.COIL,
+    ModbusTable.DISCRETE_INPUTS: Table.DISCRETE_INPUT,
+    ModbusTable.INPUT_REGISTERS: Table.INPUT_REGISTER,
+    ModbusTable.HOLDING_REGISTERS: Table.HOLDING_REGISTER,
+}
 
-    pymodbus 3.16 hands a context flagged `old_simulator` straight to its request handlers, which
-    call only async_getValues / async_setValues and device_ids; the base initialiser (a deprecated
-    sequential-block store) is not used."""
+
+class TagBackend:
+    """The shared tags as a modbus_server backend: each request waits for a live runtime and the
+    latest table, then reads or writes the image."""
 
     def __init__(self, tags: SharedTags) -> None:
         self.tags = tags
-        self.old_simulator = True
-        self.simdevices = []
 
-    def device_ids(self) -> list[int]:
-        return [0]
-
-    async def async_getValues(
-        self, device_id: int, func_code: int, address: int, count: int = 1
-    ) -> list[int] | list[bool] | ExcCodes:
-        table = FUNCTION_TABLES[func_code]
+    async def read(self, table: ModbusTable, address: int, count: int) -> Sequence[int] | int:
         await self.tags.live()
-        await self.tags.current(table)
-        result = self.tags.image.read(table, address, count)
-        return ExcCodes(result) if isinstance(result, int) else result
+        await self.tags.current(TABLES[table])
+        return self.tags.image.read(TABLES[table], address, count)
 
-    async def async_setValues(
-        self, device_id: int, func_code: int, address: int, values: Sequence[int] | Sequence[bool]
-    ) -> ExcCodes | None:
-        table = FUNCTION_TABLES[func_code]
+    async def write(self, table: ModbusTable, address: int, values: list[int]) -> int | None:
         await self.tags.live()
-        await self.tags.current(table)
-        code = self.tags.write(table, address, list(values))
-        return None if code is None else ExcCodes(code)
+        await self.tags.current(TABLES[table])
+        return self.tags.write(TABLES[table], address, values)
 
 
 async def serve(config: TagProcessConfig, tags: SharedTags) -> None:
+    server = Server(TagBackend(tags), config.host, config.port, config.limits, "tag server")
     try:
-        server = ModbusTcpServer(_TagContext(tags), address=(config.host, config.port))
-        await server.serve_forever(background=True)
-    except (RuntimeError, OSError):
+        host, port = await server.start()
+    except OSError:
         say(f"error cannot listen on {config.host}:{config.port}")
         return
     loop, closed = asyncio.get_running_loop(), asyncio.Event()
-    host, port = server.transport.sockets[0].getsockname()[:2]
 
     def read_messages() -> None:
         for kind, generation, map_, error in messages():
@@ -194,11 +173,11 @@ async def serve(config: TagProcessConfig, tags: SharedTags) -> None:
     try:
         await closed.wait()
     finally:
-        await server.shutdown()
+        await server.stop()
 
 
 def main() -> None:
-    logging.getLogger("pymodbus").setLevel(logging.CRITICAL)  # a bad frame is the client's problem
+    log_to_stderr()  # the runtime's stderr: one line per client event, rate-limited
     if hasattr(os, "setpriority"):
         # Normal priority, whatever the runtime's: clients polling as fast as they can must not take
         # the CPU from the scan, the field-device exchange or the plant.

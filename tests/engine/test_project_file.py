@@ -24,6 +24,7 @@ def test_defaults_and_overrides(tmp_path):
     assert (p.task_interval_ms, p.watchdog_factor, p.tags.port, p.api.port) == (10.0, 10.0, 5502, 8000)
     assert p.tags.word_order == "high_first" and p.watch and p.retain.file is None
     assert p.tags.publish_ms == 10.0
+    assert (p.tags.max_connections, p.tags.idle_timeout_s) == (16, 60.0)
     assert p.programs == (tmp_path / "program.st",)
     moved = p.with_device_address("plant", "plant", 5021).with_host("0.0.0.0")
     assert (moved.device("plant").host, moved.device("plant").port, moved.tags.host, moved.api.host) == (
@@ -43,6 +44,10 @@ def test_defaults_and_overrides(tmp_path):
         ("[tags]\nword_order = 'middle'", "", "tags.word_order: is one of high_first, low_first"),
         ("[tags]\npublish_ms = 5000", "", "tags.publish_ms: is 0 (every scan) or a period up to 1000 ms"),
         ("[api]\npublish_ms = 5", "", "api.publish_ms: unknown key"),
+        ("[tags]\nmax_connections = 0", "", "tags.max_connections: is 1..1024 clients at a time, got 0"),
+        ("[tags]\nmax_connections = 2.5", "", "tags.max_connections: expected"),
+        ("[tags]\nidle_timeout_s = -1", "", "tags.idle_timeout_s: is 0 (never) or a time up to 86400 s"),
+        ("[api]\nmax_connections = 4", "", "api.max_connections: unknown key"),
         ("[safe_outputs]\n'%IW0' = 1", "", "only %Q outputs have safe values"),
         ("[sim]\ndevice = 'pump'", "", "sim.device: no device named 'pump'"),
         ("", "[[devices]]\nname = 'plant'\nkind = 'profibus'", "devices.plant.kind: the only kind"),
