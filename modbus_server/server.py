@@ -104,6 +104,9 @@ def report_pymodbus_deprecations() -> None:
         logger.setLevel(logging.WARNING)
 
 
+report_pymodbus_deprecations()  # in every process that loads these servers, before they use pymodbus
+
+
 def log_to_stderr() -> None:
     """For a server's own process: its lines on stderr, as they are (each names the server)."""
     handler = logging.StreamHandler()
@@ -117,7 +120,6 @@ class Server(ModbusTcpServer):
     """`backend` served on (host, port) for any unit id; `label` starts each of its log lines."""
 
     def __init__(self, backend: Backend, host: str, port: int, limits: Limits, label: str) -> None:
-        report_pymodbus_deprecations()
         super().__init__(NO_DATASTORE, address=(host, port))
         self.backend = backend
         self.limits = limits

@@ -6,8 +6,8 @@ import asyncio
 import socket
 import time
 
-from pymodbus.datastore import ModbusDeviceContext, ModbusSequentialDataBlock, ModbusServerContext
 from pymodbus.server import ModbusTcpServer
+from pymodbus.simulator import DataType, SimData, SimDevice
 
 from hmi_web.poller import BACKOFF_MAX_S, BACKOFF_MIN_S, DevicePoller, Endpoint
 from hmi_web.tagdb import TagDB, TagDef
@@ -72,11 +72,8 @@ def test_a_device_that_answers_is_polled_and_after_the_next_loss_the_backoff_sta
     async def main() -> None:
         task = asyncio.create_task(poller.run())
         await until(lambda: len(attempts) == 4)  # at 0, 0.1, 0.3, 0.7 s; the next waits 0.8 s
-        # pymodbus 3.16's block takes the 1-based address of its first register: 1 is HR0
-        device = ModbusDeviceContext(hr=ModbusSequentialDataBlock(1, [7] * 8))
-        server = ModbusTcpServer(
-            ModbusServerContext(devices=device, single=True), address=("127.0.0.1", port)
-        )
+        device = SimDevice(0, simdata=SimData(0, count=8, values=7, datatype=DataType.REGISTERS))
+        server = ModbusTcpServer(device, address=("127.0.0.1", port))
         serving = asyncio.create_task(server.serve_forever())
         await until(lambda: poller.connected)
         assert poller.db.get("N").value == 7
