@@ -70,11 +70,12 @@ class RateLimitedLog:
             del self._seen[next(iter(self._seen))]
         self.logger.log(level, message + (f" [{suppressed} more suppressed]" if suppressed else ""))
 
-    def flush(self) -> None:
-        """The suppressed lines of each key whose interval has passed, as one line with their count."""
+    def flush(self, everything: bool = False) -> None:
+        """The suppressed lines of each key whose interval has passed (or of every key: at the end),
+        as one line with their count."""
         now = time.monotonic()
         for key, (at, suppressed, level, message) in list(self._seen.items()):
-            if now - at < LOG_INTERVAL_S:
+            if now - at < LOG_INTERVAL_S and not (everything and suppressed):
                 continue
             del self._seen[key]
             if suppressed:
@@ -148,7 +149,7 @@ class Server(ModbusTcpServer):
         if self._flusher is not None:
             self._flusher.cancel()
         await self.shutdown()
-        self.log.flush()
+        self.log.flush(everything=True)
 
     async def _flush(self) -> None:
         while True:
