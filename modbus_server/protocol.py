@@ -58,9 +58,9 @@ def split(buffer: bytes | memoryview) -> tuple[int, Frame | None]:
         return 0, None
     transaction, protocol, length, unit = MBAP.unpack_from(buffer)
     if protocol != 0:
-        raise FrameError(f"protocol id {protocol} (Modbus is 0)")
+        raise FrameError(f"protocol id {protocol} where Modbus has 0")
     if not 2 <= length <= MAX_LENGTH:
-        raise FrameError(f"MBAP length {length} (a Modbus TCP frame has 2..{MAX_LENGTH})")
+        raise FrameError(f"MBAP length {length} where Modbus TCP has 2..{MAX_LENGTH}")
     end = MBAP.size - 1 + length
     if len(buffer) < end:
         return 0, None

@@ -70,6 +70,9 @@ def test_a_port_in_use_is_one_clear_error(run_plclab):
         (["--rig", "ip03"], "plclab plant: unknown rig 'ip03'; the rigs are: silva2013, quanser_ip02"),
         (["--config", "no/such.toml"], "plclab plant: no/such.toml: cannot read the file"),
         (["--port", "70000"], "plclab plant: --port 70000 is not a TCP port (0..65535)"),
+        (["--max-connections", "0"], "plclab plant: --max-connections 0 must be 1 or more"),
+        (["--idle-timeout", "-1"], "plclab plant: --idle-timeout -1 must be 0 (never) or more seconds"),
+        (["--idle-timeout", "nan"], "plclab plant: --idle-timeout nan must be 0 (never) or more seconds"),
     ],
 )
 def test_mistakes_exit_2_with_one_line(run_plclab, args, message):
