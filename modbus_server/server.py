@@ -128,6 +128,7 @@ class Server(ModbusTcpServer):
         self.clients: set[Connection] = set()
         self.log = RateLimitedLog(LOG)
         self._flusher: asyncio.Task | None = None
+        self._loop_handler: object = None  # the event loop's exception handler before start
 
     def callback_new_connection(self) -> Connection:
         return Connection(self)
@@ -140,6 +141,7 @@ class Server(ModbusTcpServer):
         except RuntimeError:
             raise OSError(f"cannot listen on {host}:{port}") from None
         loop = asyncio.get_running_loop()
+        self._loop_handler = loop.get_exception_handler()
         loop.set_exception_handler(self._loop_error)
         self._flusher = loop.create_task(self._flush())
         return self.transport.sockets[0].getsockname()[:2]  # type: ignore[attr-defined]
@@ -150,6 +152,7 @@ class Server(ModbusTcpServer):
             self._flusher.cancel()
         await self.shutdown()
         self.log.flush(everything=True)
+        asyncio.get_running_loop().set_exception_handler(self._loop_handler)  # type: ignore[arg-type]
 
     async def _flush(self) -> None:
         while True:
