@@ -1,13 +1,16 @@
 """A Modbus TCP server over pymodbus's transport, with bounds on what clients can hold.
 
 pymodbus 3.16's `ModbusTcpServer` is an asyncio listener (`pymodbus.transport.ModbusProtocol`) that
-asks `callback_new_connection()` for the protocol of each accepted socket and then calls that
-protocol's `callback_connected`, `callback_data` and `callback_disconnected`. That is the hook used
-here, and the only part of pymodbus's server this module relies on: `Connection` is such a
-protocol and answers every frame itself (modbus_server/protocol.py), so pymodbus's own request
-decoding and datastore are never reached (it still wants a datastore: `NO_DATASTORE`). Two more
-points of that contract are relied on and tested in tests/modbus: `ModbusProtocol.send` empties the
-receive buffer (so answers go to the asyncio transport directly) and `max_buffer_size` bounds it.
+asks `callback_new_connection()` for the protocol of each accepted socket, then calls that
+protocol's `callback_connected`, `callback_data` and `callback_disconnected`: its public hook, and
+the place for a connection limit. `Connection` is such a protocol and answers every frame itself
+(modbus_server/protocol.py) instead of pymodbus's request path, which in 3.16 answers a malformed
+request `80 01`, serves function codes the servers do not (7, 8, 11, 12, 17, 20, 21, 24, 43), logs
+a frame dump per bad frame and drops a request sent right behind another; pymodbus still wants a
+datastore (`NO_DATASTORE`), which nothing reaches. Two details of ModbusProtocol beyond its
+callbacks are relied on, both here and kept by tests/modbus/test_conformance.py (split and
+back-to-back requests): `send()` empties the receive buffer, so answers go to the asyncio
+transport directly, and `max_buffer_size` (a plain attribute) bounds that buffer.
 
 Bounds: at most `max_connections` clients (one more is closed at once), a client that sends nothing
 for `idle_timeout_s` is closed, a client that reads ahead more than MAX_QUEUED requests or does
