@@ -76,9 +76,9 @@ def test_a_compile_over_the_time_limit_is_stopped_and_the_next_one_works(worker)
 
 
 def test_a_compile_over_its_processor_time_is_stopped(worker):
-    worker.cpu_s = 1
+    worker.cpu_s = 1  # the limit counts from the next whole second the worker has used: 1 to 2 s here
     with pytest.raises(CompileError) as err:
-        worker.check({"big.st": big_program(4000)}, None)
+        worker.check({"big.st": big_program(12000)}, None)  # about 6 s of processor time unlimited
     assert [str(d.message) for d in err.value.diagnostics] == [
         "compile stopped: it needed more than 1 s of processor time; nothing was changed"
     ]
