@@ -23,10 +23,15 @@ WRITABLE_TABLES = ("coils", "holding_registers")
 WORD_ORDERS = ("high_first", "low_first")
 # Registers per element of a located size on a register table.
 REGISTERS_PER = {"W": 1, "D": 2, "L": 4}
+# The engineering API's defaults: the HMI, a few event streams and scripts; a browser's idle keep-alive.
+API_CONNECTIONS = 64
+API_IDLE_S = 5.0
 # A [tags] writable pattern: a variable path with * and ? (docs/tag-server.md); an [api] hosts entry:
 # a host name or address, optionally with a port.
 _WRITABLE = re.compile(r"[A-Za-z_*?][A-Za-z0-9_.*?\[\], ]*")
+_WRITABLE_IS = 'a variable path with * and ?, e.g. "main.K?"'
 _HOST = re.compile(r"(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\])(?::\d{1,5})?")
+_HOST_IS = 'a host name or address, e.g. "plc.example.org:8000"'
 
 
 class ProjectError(ValueError):
@@ -82,9 +87,10 @@ class Endpoint:
     word_order: str = "high_first"  # the tag server's only, as publish_ms and writable
     publish_ms: float = 10.0  # the tag server's values are refreshed at most this often (0: every scan)
     writable: tuple[str, ...] = ()  # patterns of the non-located variables a Modbus client may write
-    hosts: tuple[str, ...] = ()  # the API's only, as below: Host names it answers to beyond its address
-    max_connections: int = 64  # connections served at once; a request on one more is answered 503
-    idle_timeout_s: float = 5.0  # a connection without a complete request this long is closed
+    max_body_kb: int = 1024  # the engineering API's only, as hosts: the largest request body it reads
+    hosts: tuple[str, ...] = ()  # Host names the API answers to beyond its own address
+    max_connections: int = 16  # clients served at a time (the API: a request on one more is answered 503)
+    idle_timeout_s: float = 60.0  # a client that sends no (complete) request for this long is closed
 
 
 @dataclass(frozen=True)
@@ -112,7 +118,7 @@ class Project:
     safe_outputs: Mapping[str, bool | int | float] = field(default_factory=dict)  # "%QW0" -> value
     devices: tuple[Device, ...] = ()
     tags: Endpoint = Endpoint(port=5502)
-    api: Endpoint = Endpoint(port=8000)
+    api: Endpoint = Endpoint(port=8000, max_connections=API_CONNECTIONS, idle_timeout_s=API_IDLE_S)
     watch: bool = True
     sim: Sim = Sim()
     state_dir: Path | None = None  # None: `<project stem>.state` beside the project file
@@ -245,7 +251,7 @@ class _Reader:
             safe_outputs=self.safe_outputs(top.get("safe_outputs", {})),
             devices=devices,
             tags=self.endpoint(top.get("tags", {}), "tags", 5502, word_order=True),
-            api=self.endpoint(top.get("api", {}), "api", 8000),
+            api=self.api(top.get("api", {})),
             watch=self.get(top, "watch", "", bool, True),
             sim=self.sim(top.get("sim", {}), names),
             state_dir=self.base / state if (state := self.get(top, "state_dir", "", str)) else None,
@@ -271,10 +277,11 @@ class _Reader:
         return out
 
     def endpoint(self, data: Any, where: str, port: int, word_order: bool = False) -> Endpoint:
-        """[tags] (word_order=True: also word_order, publish_ms, writable) or [api] (its limits, hosts)."""
-        tags = ("word_order", "publish_ms", "writable")
-        api = ("hosts", "max_connections", "idle_timeout_s")
-        keys = ("host", "port", *(tags if word_order else api))
+        """[tags] (word_order=True: also word_order, publish_ms, writable, max_connections,
+        idle_timeout_s), or [api]'s host and port."""
+        keys = ("host", "port")
+        if word_order:
+            keys += ("word_order", "publish_ms", "writable", "max_connections", "idle_timeout_s")
         data = self.table(data, where, keys)
         order = self.get(data, "word_order", where, str, "high_first")
         if order not in WORD_ORDERS:
@@ -284,20 +291,40 @@ class _Reader:
             raise self.fail(
                 f"{where}.publish_ms", f"is 0 (every scan) or a period up to 1000 ms, got {publish}"
             )
-        connections = self.get(data, "max_connections", where, int, 64)
-        if not 1 <= connections <= 10000:
-            raise self.fail(f"{where}.max_connections", f"is 1..10000, got {connections}")
+        connections = self.get(data, "max_connections", where, int, 16)
+        if not 1 <= connections <= 1024:
+            raise self.fail(f"{where}.max_connections", f"is 1..1024 clients at a time, got {connections}")
+        idle = self.get(data, "idle_timeout_s", where, (int, float), 60.0)
+        if not 0 <= idle <= 86400:
+            raise self.fail(
+                f"{where}.idle_timeout_s", f"is 0 (never) or a time up to 86400 s (a day), got {idle}"
+            )
         return Endpoint(
             self.get(data, "host", where, str, "127.0.0.1"),
             self.port(data, "port", where, port),
             order,
             publish,
-            self.names(
-                data, "writable", where, _WRITABLE, 'a variable path with * and ?, e.g. "pendulum.K?"'
-            ),
-            self.names(data, "hosts", where, _HOST, 'a host name or address, e.g. "plc.example.org:8000"'),
-            connections,
-            self.positive(data, "idle_timeout_s", where, 5.0),
+            max_connections=connections,
+            idle_timeout_s=idle,
+            writable=self.names(data, "writable", where, _WRITABLE, _WRITABLE_IS),
+        )
+
+    def api(self, data: Any) -> Endpoint:
+        """[api]: host, port, max_body_kb (1..1048576), hosts, and its own connection limits."""
+        keys = ("host", "port", "max_body_kb", "hosts", "max_connections", "idle_timeout_s")
+        data = self.table(data, "api", keys)
+        limit = self.get(data, "max_body_kb", "api", int, 1024)
+        if not 1 <= limit <= 1 << 20:
+            raise self.fail("api.max_body_kb", f"is a size in KB from 1 to 1048576, got {limit}")
+        connections = self.get(data, "max_connections", "api", int, API_CONNECTIONS)
+        if not 1 <= connections <= 10000:
+            raise self.fail("api.max_connections", f"is 1..10000, got {connections}")
+        return dataclasses.replace(
+            self.endpoint({k: v for k, v in data.items() if k in ("host", "port")}, "api", 8000),
+            max_body_kb=limit,
+            hosts=self.names(data, "hosts", "api", _HOST, _HOST_IS),
+            max_connections=connections,
+            idle_timeout_s=self.positive(data, "idle_timeout_s", "api", API_IDLE_S),
         )
 
     def names(self, data: dict, key: str, where: str, shape: re.Pattern, what: str) -> tuple[str, ...]:

@@ -33,6 +33,7 @@ from typing import Any
 
 from plc_runtime.engine import program as programs
 from plc_runtime.engine import retain as retain_store
+from plc_runtime.engine.compiling import CompileBusy, CompileWorker
 from plc_runtime.engine.deploys import Deployed, DeployStore, DeployStoreError, file_name
 from plc_runtime.engine.hooks import STATUS, Driver, Publisher
 from plc_runtime.engine.image import SIZES, ProcessImage, check_address, codec, copy_in, copy_out
@@ -148,12 +149,15 @@ class Runtime:
         self.generation = 0
         self._notes: list[str] = []  # the runtime's own warnings; the program's are in _loaded
         self._deploy_lock = threading.Lock()  # one deploy at a time (the API and the file watcher)
+        # Real time: compiles once the scan runs happen in worker processes (engine/compiling.py).
+        self._compiler = None if lockstep else CompileWorker()
         self._device_status: dict[str, dict[str, Any]] = {}  # as of the last I/O scan
         self.scheduling = "lockstep" if lockstep else "normal"
         self._opened = False
         self._closing = threading.Event()
         self._thread: threading.Thread | None = None
         self._t0_ns = time.perf_counter_ns()
+        self._last_io_us = -1  # scan-clock time of the last I/O scan (real time; -1: none yet)
         self._world_us = 0
         self._now_us = 0
         self._deploys = deploys
@@ -217,6 +221,8 @@ class Runtime:
             self._watchdog.close()
         if self._retain_writer is not None:
             self._retain_writer.close(self._retain_snapshot())
+        if self._compiler is not None:
+            self._compiler.close()
 
     def open(self) -> None:
         """Connect the drivers, restore RETAIN and start the scan thread, in STOP (start() does it too)."""
@@ -235,6 +241,7 @@ class Runtime:
         for driver in self._drivers:
             driver.start()
             self._device_status[driver.name] = driver.status()
+        self._supervise()
         if not self.lockstep:
             self._thread = threading.Thread(target=self._loop, name="plc-scan", daemon=True)
             self._thread.start()
@@ -306,6 +313,7 @@ class Runtime:
             self._variables_cache = None
             if self._opened:
                 driver.start()
+                self._supervise()
 
     def attach(self, publisher: Publisher) -> None:
         """Call the publisher once per scan of the I/O task (see plc_runtime.engine.hooks)."""
@@ -326,24 +334,37 @@ class Runtime:
     def sources(self) -> dict[str, str]:
         return dict(self._sources)
 
-    def validate(self, sources: Mapping[str, str]) -> list[Diagnostic]:
-        """Compile errors of the sources (files not given keep their running text); empty when clean."""
+    def validate(self, sources: Mapping[str, str], *, wait: bool = True) -> list[Diagnostic]:
+        """Compile errors of the sources (files not given keep their running text); empty when clean.
+
+        `wait=False`: CompileBusy instead of waiting while another compile runs (real time)."""
+        merged = {**self._sources, **sources}
         try:
-            self._load({**self._sources, **sources})
+            if self._compiling_apart:
+                assert self._compiler is not None
+                try:
+                    self._compiler.check(merged, self.project.run, wait)
+                except UnknownVariable as exc:
+                    raise self._unknown_run(exc, merged) from None
+            else:
+                self._load(merged)
         except CompileError as err:
             return err.diagnostics
         return []
 
-    def deploy(self, sources: Mapping[str, str]) -> DeployReport:
+    def deploy(self, sources: Mapping[str, str], *, wait: bool = True) -> DeployReport:
         """Compile, then swap between two scans keeping every variable whose name and type still match.
 
         Files not given keep their running text. On errors nothing changes and the report lists them.
+        `wait=False`: CompileBusy instead of waiting while another compile or deploy runs.
         """
-        with self._deploy_lock:
+        if not self._deploy_lock.acquire(blocking=wait):
+            raise CompileBusy("a deploy is running; try again when it has finished")
+        try:
             disk = self._deploys.disk(self._sources) if self._deploys is not None else {}  # started from
             merged = {**self._sources, **sources}
             try:
-                loaded = self._load(merged)
+                loaded = self._load(merged, wait)
             except CompileError as err:
                 report = DeployReport(False, err.diagnostics)
             else:
@@ -355,6 +376,8 @@ class Runtime:
                     deployed = Deployed(snapshot.time, self.generation, merged, disk, snapshot)
                 not_kept = self._keep(deployed)
                 report = DeployReport(True, [], kept, reset, [*loaded.warnings, *not_kept])
+        finally:
+            self._deploy_lock.release()
         self._emit({"event": "deploy", "ok": report.ok, "kept": report.kept, "reset": report.reset,
                     "warnings": report.warnings,
                     "diagnostics": [asdict(d) for d in report.diagnostics]})  # fmt: skip
@@ -404,15 +427,24 @@ class Runtime:
         self.generation = last.generation
         return dict(last.sources), loaded
 
-    def _load(self, sources: Mapping[str, str]) -> programs.Loaded:
+    @property
+    def _compiling_apart(self) -> bool:
+        """Compile in a worker process: real time, once the scan thread may be running."""
+        return self._compiler is not None and self._opened
+
+    def _load(self, sources: Mapping[str, str], wait: bool = True) -> programs.Loaded:
         """Compile and instantiate; a `run` naming nothing is reported like a compile error."""
         try:
+            if self._compiling_apart:
+                assert self._compiler is not None
+                return self._instantiate(self._compiler.build(sources, self.project.run, wait))
             return self._instantiate(load_sources(sources))
         except UnknownVariable as exc:
-            first = next(iter(sources), str(self.project.path))
-            raise CompileError(
-                [Diagnostic(first, 1, 1, f"{exc} (see run = ... in {self.project.path})")]
-            ) from None
+            raise self._unknown_run(exc, sources) from None
+
+    def _unknown_run(self, exc: UnknownVariable, sources: Mapping[str, str]) -> CompileError:
+        first = next(iter(sources), str(self.project.path))
+        return CompileError([Diagnostic(first, 1, 1, f"{exc} (see run = ... in {self.project.path})")])
 
     def _instantiate(self, app: Application) -> programs.Loaded:
         p = self.project
@@ -428,6 +460,8 @@ class Runtime:
         self._variables_cache = None
         self._plan_forces()
         self.generation += 1
+        if self._opened:
+            self._supervise()
 
     def _install_tasks(self, loaded: programs.Loaded) -> None:
         old = {t.plan.name: t for t in self._tasks}
@@ -599,6 +633,8 @@ class Runtime:
         if io:
             for driver in self._drivers:
                 driver.read_inputs(self.image)
+            if not self.lockstep:
+                self._check_stall(task, time_us)
         copy_in(task.ins)
         if self._writes or (io and self._publishers):
             self._apply_writes(io)
@@ -652,8 +688,15 @@ class Runtime:
         self._emit({"event": "fault", "fault": {**asdict(self.fault), "message": str(self.fault)}})
 
     def _safe_outputs(self) -> None:
-        """Every %Q to 0 or to the project's [safe_outputs] value, handed to the devices at once."""
-        self.image.clear("Q")
+        """Every %Q to its safe value, handed to the devices at once."""
+        self._fill_safe(self.image)
+        for driver in self._drivers:
+            driver.write_outputs(self.image)
+
+    def _fill_safe(self, image: ProcessImage) -> None:
+        """Every %Q of `image` to 0 or to the project's [safe_outputs] value (in the bound variable's
+        encoding): what stop, fault and the devices' stall guard write."""
+        image.clear("Q")
         for text, value in self.project.safe_outputs.items():
             loc = Location.parse(text)
             binding = self._loaded.bindings.by_address.get(text)
@@ -662,9 +705,42 @@ class Runtime:
                 if binding
                 else codec("LREAL" if isinstance(value, float) else "LINT", loc.size)[1]
             )
-            self.image.set(loc, encode(value))
+            image.set(loc, encode(value))
+
+    # ---- scan-gap supervision -------------------------------------------------------------------------
+
+    def _stall_budget_us(self) -> tuple[int, int]:
+        """(budget, watchdog): the I/O task's scans start one interval apart, and a scan may run up
+        to its watchdog, so a gap longer than the interval plus the longest watchdog is a stall."""
+        watchdog = max(t.plan.watchdog_us for t in self._tasks)
+        return self._io_task.plan.interval_us + watchdog, watchdog
+
+    def _supervise(self) -> None:
+        """Give every device the safe outputs and the stall budget (after open and each deploy)."""
+        if self.lockstep:
+            return
+        safe = ProcessImage()
+        self._fill_safe(safe)
+        budget_us = self._stall_budget_us()[0]
         for driver in self._drivers:
-            driver.write_outputs(self.image)
+            driver.supervise(safe, budget_us / 1e6)
+
+    def _check_stall(self, task: _Task, time_us: int) -> None:
+        """At the start of an I/O scan: FAULT if this scan came too long after the last one (the
+        scan thread was stalled: the GIL held by another thread, the process stopped), or a device's
+        exchange found no outputs coming and has written the safe ones itself."""
+        guarded = [d.name for d in self._drivers if d.stalled()]
+        gap_us = time_us - self._last_io_us if self._last_io_us >= 0 else 0
+        self._last_io_us = time_us
+        budget_us, watchdog_us = self._stall_budget_us()
+        if (guarded or gap_us > budget_us) and self.state is State.RUN:
+            cause = (
+                f"no scan for {gap_us / 1000:.0f} ms (watchdog {watchdog_us / 1000:g} ms): "
+                "the scan thread was stalled"
+            )
+            if guarded:
+                cause += f"; device {', '.join(guarded)} wrote its safe outputs"
+            self._enter_fault(self._loaded.instance.name, 0, cause, task, time_us)
 
     def _flush(self) -> None:
         for driver in self._drivers:

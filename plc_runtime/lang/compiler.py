@@ -7,9 +7,11 @@ diagnostic too, so no Python traceback reaches the user.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import PurePath
+from types import CodeType
 
 from plc_runtime.lang import ast, ladder, plcopen
 from plc_runtime.lang.checker import check
@@ -27,13 +29,14 @@ FRONT_ENDS: dict[str, FrontEnd] = {".st": parse, ".ld": ladder.parse, ".xml": pl
 
 @dataclass
 class Compiled:
-    """A compiled project: the checked model, the generated Python and its live namespace."""
+    """A compiled project: the checked model, the generated Python, its code and live namespace."""
 
     project: Project
     python: str
     namespace: dict
     watchdog: Watchdog
     sources: dict[str, str]
+    code: CodeType
 
     def pou_class(self, name: str) -> type:
         """The class of a PROGRAM or FUNCTION_BLOCK (construct with `(clock, globals)`)."""
@@ -87,16 +90,36 @@ def build(sources: Mapping[str, str], library: Mapping[str, type]) -> Compiled:
     if diags:
         raise CompileError(diags.items, sources)
     try:
-        python = generate(project)
-        watchdog = Watchdog()
-        namespace = dict(NAMESPACE, _wd=watchdog, __name__="plc_program")
-        namespace.update({library_name(name.upper()): cls for name, cls in library.items()})
-        exec(compile(python, "<plc program>", "exec"), namespace)  # noqa: S102 - our own generated code
+        python, starts = generate(project)
+        code = compile(python, "<plc program>", "exec")
+    except SyntaxError as exc:  # one of Python's own limits, such as 200 nested parentheses
+        lines = [line for line, _ in starts]
+        at = bisect.bisect_right(lines, exc.lineno or 0) - 1
+        span = starts[at][1] if at >= 0 else Span(next(iter(sources), "<input>"), 1, 1)
+        message = f"statement too complex to compile ({exc.msg}): split it, e.g. with a temporary variable"
+        raise CompileError([Diagnostic.at(span, message)], sources) from None
     except Exception as exc:  # noqa: BLE001
-        first = next(iter(project.pous.values()), None)
-        span = first.span if first else Span(next(iter(sources), "<input>"), 1, 1)
-        diag = Diagnostic.at(
-            span, f"internal compiler error while generating code ({type(exc).__name__}: {exc})"
-        )
-        raise CompileError([diag], sources) from exc
-    return Compiled(project, python, namespace, watchdog, sources)
+        raise _internal(project, sources, exc) from exc
+    return load(project, python, code, sources, library)
+
+
+def load(
+    project: Project, python: str, code: CodeType, sources: dict[str, str], library: Mapping[str, type]
+) -> Compiled:
+    """Run the module body of a compiled project (`build`'s last step, or a compile done elsewhere:
+    plc_runtime.engine.compiling); raises CompileError if it fails."""
+    watchdog = Watchdog()
+    namespace = dict(NAMESPACE, _wd=watchdog, __name__="plc_program")
+    namespace.update({library_name(name.upper()): cls for name, cls in library.items()})
+    try:
+        exec(code, namespace)  # noqa: S102 - our own generated code
+    except Exception as exc:  # noqa: BLE001
+        raise _internal(project, sources, exc) from exc
+    return Compiled(project, python, namespace, watchdog, sources, code)
+
+
+def _internal(project: Project, sources: Mapping[str, str], exc: Exception) -> CompileError:
+    first = next(iter(project.pous.values()), None)
+    span = first.span if first else Span(next(iter(sources), "<input>"), 1, 1)
+    diag = Diagnostic.at(span, f"internal compiler error while generating code ({type(exc).__name__}: {exc})")
+    return CompileError([diag], dict(sources))

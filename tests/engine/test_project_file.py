@@ -24,6 +24,7 @@ def test_defaults_and_overrides(tmp_path):
     assert (p.task_interval_ms, p.watchdog_factor, p.tags.port, p.api.port) == (10.0, 10.0, 5502, 8000)
     assert p.tags.word_order == "high_first" and p.watch and p.retain.file is None
     assert p.tags.publish_ms == 10.0 and p.tags.writable == ()
+    assert (p.tags.max_connections, p.tags.idle_timeout_s) == (16, 60.0)
     assert (p.api.max_connections, p.api.idle_timeout_s, p.api.hosts) == (64, 5.0, ())
     assert p.programs == (tmp_path / "program.st",)
     moved = p.with_device_address("plant", "plant", 5021).with_host("0.0.0.0")
@@ -52,6 +53,9 @@ def test_defaults_and_overrides(tmp_path):
         ("[tags]\nwritable = ['main.K?', '%MW0']", "", "tags.writable[1]: expected a variable path"),
         ("[tags]\nwritable = ['']", "", "tags.writable[0]: expected a variable path"),
         ("[tags]\nhosts = ['plc']", "", "tags.hosts: unknown key"),
+        ("[tags]\nmax_connections = 0", "", "tags.max_connections: is 1..1024 clients at a time, got 0"),
+        ("[tags]\nmax_connections = 2.5", "", "tags.max_connections: expected"),
+        ("[tags]\nidle_timeout_s = -1", "", "tags.idle_timeout_s: is 0 (never) or a time up to 86400 s"),
         ("[safe_outputs]\n'%IW0' = 1", "", "only %Q outputs have safe values"),
         ("[sim]\ndevice = 'pump'", "", "sim.device: no device named 'pump'"),
         ("", "[[devices]]\nname = 'plant'\nkind = 'profibus'", "devices.plant.kind: the only kind"),
