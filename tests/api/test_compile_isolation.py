@@ -15,7 +15,7 @@ from plc_runtime.io.setup import realtime
 from plc_runtime.lang.codegen import generate
 from plc_runtime.lang.compiler import analyse
 from plc_runtime.project import Retain, load_project
-from plc_runtime.server.api import serve
+from plc_runtime.server.api import ApiToken, serve
 from plc_runtime.stdlib import LIBRARY
 from tests.conftest import REPO
 from tests.engine.test_compiling import big_program
@@ -32,11 +32,12 @@ def served(tmp_path, capsys):
     project = load_project(SILVA).with_device_address("plant", "127.0.0.1", port)
     project = dataclasses.replace(project, retain=Retain(), state_dir=tmp_path / "state")
     rt = realtime(project)
-    close = serve(rt, "127.0.0.1", 0)
+    close = serve(rt, ApiToken("isolation-token", "the test"), dataclasses.replace(rt.project.api, port=0))
     url = re.search(r"on (http://\S+)/api", capsys.readouterr().out).group(1)
     try:
         rt.start()
-        with httpx.Client(base_url=url, timeout=60) as client:
+        auth = {"Authorization": "Bearer isolation-token"}
+        with httpx.Client(base_url=url, timeout=60, headers=auth) as client:
             yield rt, client
     finally:
         close()
