@@ -279,9 +279,11 @@ def start_tag_server(runtime: Runtime, project: Project) -> Closer:
     """The Modbus TCP tag server (docs/tag-server.md), published once per I/O-task scan."""
     from modbus_server.server import Limits
     from plc_runtime.server.modbus_tags import TagServer
-    from plc_runtime.server.tagmap import TagSettings, WordOrder
+    from plc_runtime.server.tagmap import TagSettings, unmatched_patterns
 
-    settings = TagSettings(WordOrder(project.tags.word_order))
+    settings = TagSettings.of(project.tags)
+    for pattern in unmatched_patterns(runtime.variables(), settings.writable):
+        print(f"warning: {project.path}: tags.writable: {pattern!r} matches no variable", file=sys.stderr)
     limits = Limits(project.tags.max_connections, project.tags.idle_timeout_s)
     server = TagServer(settings, frozen_s=FROZEN_S, publish_s=project.tags.publish_ms / 1000, limits=limits)
     host, port = server.start(project.tags.host, project.tags.port)
@@ -291,7 +293,8 @@ def start_tag_server(runtime: Runtime, project: Project) -> Closer:
 
 
 def start_api(runtime: Runtime, project: Project) -> Closer:
-    """The engineering API (docs/engineering-api.md); it prints its own address."""
+    """The engineering API (docs/engineering-api.md) with the project's token, made before the port
+    answers (so whoever waits for the port finds the token file); it prints its own address."""
     from plc_runtime.server import api
 
-    return api.serve(runtime, project.api.host, project.api.port)
+    return api.serve(runtime, api.load_token(project.state))

@@ -237,13 +237,17 @@ def test_make_demo_runs_the_project_it_is_given():
     lines = make_demo_dry_run("PROJECT=ladder_programs/silva2013_ladder.toml")
     assert lines[-1] == ".venv/bin/plclab demo --project ladder_programs/silva2013_ladder.toml"
     assert make_demo_dry_run()[-1] == f".venv/bin/plclab demo --project {DEFAULT_PROJECT}"
-    # `plclab demo --project X` gives X to the runtime, and only the runtime's command line changes
+    # `plclab demo --project X` gives X to the runtime and X's token file to the HMI; nothing else changes
     project = "ladder_programs/silva2013_ladder.toml"
     args = build_parser().parse_args(["demo", "--project", project])
     assert args.project == project and build_parser().parse_args(["demo"]).project == DEFAULT_PROJECT
     chosen, default_services = services(project), services()
     assert [s.argv for s in chosen if s.name == "runtime"] == [("--project", project)]
-    assert [s for s in chosen if s.name != "runtime"] == [s for s in default_services if s.name != "runtime"]
+    token = ("--api-token-file", "ladder_programs/silva2013_ladder.state/api.token")
+    assert [s.argv[-2:] for s in chosen if s.name == "hmi"] == [token]
+    assert [(s.name, s.argv[:-2] if s.name == "hmi" else s.argv) for s in chosen if s.name != "runtime"] == [
+        (s.name, s.argv[:-2] if s.name == "hmi" else s.argv) for s in default_services if s.name != "runtime"
+    ]
     assert [s.argv for s in default_services if s.name == "runtime"] == [("--project", DEFAULT_PROJECT)]
 
 
@@ -296,9 +300,11 @@ def test_bench_online_change_and_typo_as_the_tutorial_says(copy):
         printed = [b for b in bench if b.section == "3." and b.lang == "text" and not b.after_sh]
         for line in printed[0].text.splitlines():
             demo.wait_for(line, timeout=10, since=mark)
-        status, k1 = run_section("3.")
+        status, k1, undo = run_section("3.")
         assert status[1]["state"] == "RUN" and status[1]["generation"] == generation + 1
         assert k1[1]["value"] == -100.0
+        assert "Bearer $(cat ladder_programs/silva2013_ladder.state/api.token)" in undo[0]  # its file
+        assert httpx.put(f"{api}/api/variables/pendulum.K1", json={"value": -157.0}).status_code == 401
         time.sleep(2.0)  # the rod stays up on the new gain, the loop closed
         running = httpx.get(f"{api}/api/variables/pendulum.Running", timeout=5).json()["value"]
         theta = httpx.get(f"{api}/api/variables/pendulum.theta", timeout=5).json()["value"]
