@@ -430,7 +430,8 @@ def comm_lost_row(page, screen: str, state: str):
 
 def test_a_frozen_plc_shows_as_communication_lost(bench: Bench, login) -> None:
     """Frozen twice (SIGSTOP): the second freeze finds PLC_COMM_LOST cleared but unacknowledged and
-    raises it again (ISA-18.2), so the operator sees the alarm each time the PLC stops answering."""
+    raises it again (ISA-18.2), so the operator sees the alarm each time the PLC stops answering; the
+    PLC comes back in FAULT (no scan for longer than its watchdog) and an engineer restarts it."""
     page = login("viewer")
     page.wait_for_selector("#st-comm:not(.lost)")
     since = page.evaluate("Date.now()")
@@ -473,6 +474,17 @@ def test_a_frozen_plc_shows_as_communication_lost(bench: Bench, login) -> None:
         "cleared",
     ]
     shot(page, "alarms-comm-lost-cleared")
+
+    # a PLC whose scan was stopped for longer than its watchdog comes back in FAULT (its devices held
+    # their safe outputs meanwhile); the engineer reads why and restarts it
+    page = login("engineer")
+    page.click("a[data-screen=engineering]")
+    page.wait_for_function("document.querySelector('#eng-plc-state').textContent.includes('FAULT')")
+    assert "the scan thread was stalled" in page.inner_text("#eng-fault")
+    page.click("#plc-restart")
+    page.wait_for_function(
+        "document.querySelector('#eng-plc-state').textContent.includes('RUN')", timeout=LIVE_S * 1000
+    )
 
 
 def hmi_process(bench: Bench) -> tuple[int, list[str], str]:
