@@ -21,8 +21,6 @@ TABLES = ("coils", "discrete_inputs", "input_registers", "holding_registers")
 BIT_TABLES = ("coils", "discrete_inputs")
 WRITABLE_TABLES = ("coils", "holding_registers")
 WORD_ORDERS = ("high_first", "low_first")
-# Registers per element of a located size on a register table.
-REGISTERS_PER = {"W": 1, "D": 2, "L": 4}
 # The engineering API's defaults: the HMI, a few event streams and scripts; a browser's idle keep-alive.
 API_CONNECTIONS = 64
 API_IDLE_S = 5.0
@@ -50,7 +48,7 @@ class IoMap:
     @property
     def registers(self) -> int:
         """Device addresses covered (bits, or 16-bit registers)."""
-        return self.count if self.table in BIT_TABLES else self.count * REGISTERS_PER[self.plc.size]
+        return self.count if self.table in BIT_TABLES else self.count * self.plc.words
 
 
 @dataclass(frozen=True)
@@ -340,13 +338,9 @@ class _Reader:
             loc = Location.parse(text)
         except ValueError:
             raise self.fail(where, f"{text!r} is not a PLC address such as %IW0, %QX0.1 or %ID2") from None
-        if (
-            loc.partial
-            or (loc.size == "X" and len(loc.indices) != 2)
-            or (loc.size != "X" and len(loc.indices) != 1)
-        ):
+        if not loc.complete:
             raise self.fail(where, f"{text!r} is not a complete address (%IX byte.bit, %IW word, ...)")
-        if loc.size == "X" and loc.indices[1] > 7:
+        if not loc.bit_in_range:
             raise self.fail(where, f"{text!r}: a bit number is 0..7")
         return loc
 
@@ -422,11 +416,11 @@ class _Reader:
         for device in devices:
             for m in device.mappings:
                 for k in range(m.count):
-                    key = (m.plc.area, m.plc.size, _flat(m.plc) + k)
+                    key = (m.plc.area, m.plc.size, m.plc.flat + k)
                     if key in owner:
                         raise self.fail(
                             f"devices.{device.name}.map",
-                            f"%{m.plc.area}{m.plc.size} element {_flat(m.plc) + k} is mapped twice "
+                            f"%{m.plc.area}{m.plc.size} element {m.plc.flat + k} is mapped twice "
                             f"(also by device {owner[key]})",
                         )
                     owner[key] = device.name
@@ -441,11 +435,6 @@ class _Reader:
         plant = self.get(data, "plant", "sim", dict, {})
         setpoint = self.get(data, "setpoint", "sim", str)
         return Sim(self.get(data, "rig", "sim", str, "silva2013"), device, setpoint, plant)
-
-
-def _flat(loc: Location) -> int:
-    """Element index in its area and size: bits count byte*8+bit, other sizes their index."""
-    return loc.indices[0] * 8 + loc.indices[1] if loc.size == "X" else loc.indices[0]
 
 
 def _kind_name(kinds: tuple) -> str:

@@ -15,38 +15,28 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
-from plc_runtime.lang.model import Location
+from plc_runtime.lang.model import SIZE_BITS, SIZES, Location
 from plc_runtime.loader import Instance, VarEntry
 
 AREAS = ("I", "Q", "M")
-SIZES = {"X": 1, "B": 8, "W": 16, "D": 32, "L": 64}
 ELEMENTS = 1024  # per area and size; bits: 1024 bytes of 8
 SIGNED = {"SINT", "INT", "DINT", "LINT"}
-
-
-def flat_index(loc: Location) -> int:
-    """Element index in its table: a bit counts byte * 8 + bit, other sizes their own index."""
-    return loc.indices[0] * 8 + loc.indices[1] if loc.size == "X" else loc.indices[0]
-
-
-def address_text(area: str, size: str, index: int) -> str:
-    return f"%{area}X{index // 8}.{index % 8}" if size == "X" else f"%{area}{size}{index}"
 
 
 class ProcessImage:
     """Raw element tables `table(area, size)`, each a list of ints, ELEMENTS long (bits 8x)."""
 
     def __init__(self) -> None:
-        self._tables = {(a, s): [0] * (ELEMENTS * 8 if s == "X" else ELEMENTS) for a in AREAS for s in SIZES}
+        self._tables = {(a, s): [0] * Location.elements(s, ELEMENTS) for a in AREAS for s in SIZES}
 
     def table(self, area: str, size: str) -> list[int]:
         return self._tables[(area, size)]
 
     def get(self, loc: Location) -> int:
-        return self._tables[(loc.area, loc.size)][flat_index(loc)]
+        return self._tables[(loc.area, loc.size)][loc.flat]
 
     def set(self, loc: Location, raw: int) -> None:
-        self._tables[(loc.area, loc.size)][flat_index(loc)] = raw
+        self._tables[(loc.area, loc.size)][loc.flat] = raw
 
     def clear(self, area: str) -> None:
         for size in SIZES:
@@ -56,17 +46,16 @@ class ProcessImage:
 
 def check_address(loc: Location) -> str | None:
     """Why a complete address does not fit the image, or None."""
-    limit = ELEMENTS * 8 if loc.size == "X" else ELEMENTS
     if loc.size not in SIZES:
         return f"{loc} has no size"
-    if flat_index(loc) >= limit:
+    if loc.flat >= Location.elements(loc.size, ELEMENTS):
         return f"{loc} is beyond the process image ({ELEMENTS} elements per area and size)"
     return None
 
 
 def codec(type_name: str, size: str) -> tuple[Callable[[int], Any], Callable[[Any], int]]:
     """(decode raw → value, encode value → raw) for a variable of IEC type `type_name` at `size`."""
-    bits = SIZES[size]
+    bits = SIZE_BITS[size]
     mask = (1 << bits) - 1
     if size == "X":
         return bool, lambda v: 1 if v else 0
@@ -125,7 +114,7 @@ class Bindings:
                     entry,
                     task,
                     image.table(loc.area, loc.size),
-                    flat_index(loc),
+                    loc.flat,
                     decode,
                     encode,
                     getter,

@@ -36,7 +36,7 @@ from plc_runtime.engine import retain as retain_store
 from plc_runtime.engine.compiling import CompileBusy, CompileWorker
 from plc_runtime.engine.deploys import Deployed, DeployStore, DeployStoreError, file_name
 from plc_runtime.engine.hooks import STATUS, Driver, Publisher
-from plc_runtime.engine.image import SIZES, ProcessImage, check_address, codec, copy_in, copy_out
+from plc_runtime.engine.image import ProcessImage, check_address, codec, copy_in, copy_out
 from plc_runtime.engine.stats import StatsRecorder, TaskStats
 from plc_runtime.engine.watchdog import ScanWatchdog
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, format_diagnostic
@@ -601,7 +601,7 @@ class Runtime:
                 message = "outputs hold their safe values outside RUN"
                 self._emit({"event": "write_refused", "path": path, "message": message})
             else:
-                self.image.set(loc, value & ((1 << SIZES[loc.size]) - 1))
+                self.image.set(loc, value & ((1 << loc.bits) - 1))
             return
         try:
             self._loaded.instance.write(path, value)

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from plc_runtime.engine.image import ProcessImage, flat_index
-from plc_runtime.project import REGISTERS_PER, Device, IoMap, ProjectError
+from plc_runtime.engine.image import ProcessImage
+from plc_runtime.project import Device, IoMap, ProjectError
 
 
 @dataclass(frozen=True)
@@ -72,12 +72,11 @@ def blocks(device: Device, image: ProcessImage) -> tuple[list[Block], list[Block
 
 
 def _block(m: IoMap, device: Device, image: ProcessImage) -> Block:
-    words = 0 if m.plc.size == "X" else REGISTERS_PER[m.plc.size]
     table = image.table(m.plc.area, m.plc.size)
-    if flat_index(m.plc) + m.count > len(table):
+    if m.plc.flat + m.count > len(table):
         raise ProjectError(
             f"devices.{device.name}.map: {m.plc} + {m.count} elements runs past the process image"
         )
     return Block(
-        m.table, m.address, m.registers, table, flat_index(m.plc), words, device.word_order == "high_first"
+        m.table, m.address, m.registers, table, m.plc.flat, m.plc.words, device.word_order == "high_first"
     )

@@ -14,7 +14,6 @@ from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.functions import StdFunc, lookup, real_result
 from plc_runtime.lang.model import (
-    SIZE_BITS,
     ConfigInfo,
     Location,
     PouInfo,
@@ -359,7 +358,7 @@ class _Checker:
             return None
         if loc.size == "*":
             return loc
-        bits = SIZE_BITS[loc.size]
+        bits = loc.bits
         base = base_of(t)
         ok = bits == 1 and base is BOOL
         ok = ok or (
@@ -376,9 +375,9 @@ class _Checker:
             self.error(decl.span, f"{loc} is a {bits}-bit location: it holds {fit}, not {t}")
         if loc.partial:
             return loc
-        if loc.size == "X" and len(loc.indices) != 2:
+        if loc.size == "X" and not loc.complete:
             self.error(decl.span, f"bit address {decl.location} needs a byte and a bit number, e.g. %IX0.3")
-        elif loc.size == "X" and loc.indices[1] > 7:
+        elif not loc.bit_in_range:
             self.error(decl.span, f"bit number {loc.indices[1]} in {decl.location} is out of range 0..7")
         return loc
 

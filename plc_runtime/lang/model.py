@@ -17,6 +17,7 @@ from plc_runtime.lang.types import ArrayT, FbT, Type
 _LOCATION = re.compile(r"%([IQM])([XBWDL]?)(\*|\d+(?:\.\d+)*)")
 # Bits per location size prefix; "X" is one bit (%I0.0 is %IX0.0); "*" is a size still to be assigned.
 SIZE_BITS = {"X": 1, "B": 8, "W": 16, "D": 32, "L": 64, "*": 0}
+SIZES = tuple(size for size, bits in SIZE_BITS.items() if bits)  # the sizes a complete address has
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,35 @@ class Location:
     @property
     def partial(self) -> bool:
         return not self.indices
+
+    @property
+    def complete(self) -> bool:
+        """A whole address: byte.bit for a bit, one index for the other sizes (not %IX*, %IX0, %IW0.1)."""
+        return len(self.indices) == (2 if self.size == "X" else 1)
+
+    @property
+    def bit_in_range(self) -> bool:
+        """A bit address's bit number is 0..7 (any other address has none to check)."""
+        return self.size != "X" or len(self.indices) < 2 or self.indices[1] <= 7
+
+    @property
+    def flat(self) -> int:
+        """Element index in its area and size: bits count byte * 8 + bit, other sizes their index."""
+        return self.indices[0] * 8 + self.indices[1] if self.size == "X" else self.indices[0]
+
+    @property
+    def bits(self) -> int:
+        return SIZE_BITS[self.size]
+
+    @property
+    def words(self) -> int:
+        """16-bit registers one element takes in a Modbus register table: 0 for a bit or a byte."""
+        return self.bits // 16
+
+    @staticmethod
+    def elements(size: str, indices: int) -> int:
+        """Elements of `size` addressed by indices 0..indices-1: a bit index is a byte of 8."""
+        return indices * 8 if size == "X" else indices
 
     def __str__(self) -> str:
         size = "" if self.size == "*" else self.size

@@ -224,11 +224,9 @@ def _openplc_place(loc: Location | None, count: int) -> tuple[Table, int] | None
     if loc is None or loc.partial or (loc.area, loc.size) not in OPENPLC_MAP:
         return None
     table, start, step = OPENPLC_MAP[(loc.area, loc.size)]
-    index = loc.indices[0] * 8 + loc.indices[1] if loc.size == "X" else loc.indices[0]
-    limit = OPENPLC_INDICES * (8 if loc.size == "X" else 1)
-    if index >= limit or count != step:
+    if loc.flat >= Location.elements(loc.size, OPENPLC_INDICES) or count != step:
         return None
-    return table, start + index * step
+    return table, start + loc.flat * step
 
 
 # ---- exports for SCADA import (`plclab tags`) -------------------------------------------------------
