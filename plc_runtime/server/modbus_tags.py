@@ -17,9 +17,10 @@ import time
 from modbus_server.server import DEFAULT_LIMITS, Limits
 from plc_runtime.engine.hooks import RuntimeView
 from plc_runtime.io.shared import Helper, Segment, start_helper
+from plc_runtime.modbus_tables import Table
 from plc_runtime.server.tag_process import BEAT, TABLE_HEAD, TagProcessConfig, area_sizes
 from plc_runtime.server.tagimage import TagImage
-from plc_runtime.server.tagmap import Table, TagDef, TagSettings
+from plc_runtime.server.tagmap import TagDef, TagSettings
 
 STOP_TIMEOUT_S = 10.0
 

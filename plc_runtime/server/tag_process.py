@@ -23,11 +23,13 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from modbus_server.protocol import READS
 from modbus_server.protocol import Table as ModbusTable
 from modbus_server.server import DEFAULT_LIMITS, Limits, Server, log_to_stderr
 from plc_runtime.io.shared import Area, Segment, helper_config, messages, say
+from plc_runtime.modbus_tables import READ_TABLES, Table
 from plc_runtime.server.tagimage import TagImage
-from plc_runtime.server.tagmap import Table, TagDef, TagSettings
+from plc_runtime.server.tagmap import TagDef, TagSettings
 
 TABLE_HEAD = struct.Struct("<QQQ")  # generation, bytes, write batches the runtime had taken in
 TABLE_BYTES = {table: 65536 * (1 if table.bits else 2) for table in Table}
@@ -127,12 +129,8 @@ class SharedTags:
         return True
 
 
-TABLES = {
-    ModbusTable.COILS: Table.COIL,
-    ModbusTable.DISCRETE_INPUTS: Table.DISCRETE_INPUT,
-    ModbusTable.INPUT_REGISTERS: Table.INPUT_REGISTER,
-    ModbusTable.HOLDING_REGISTERS: Table.HOLDING_REGISTER,
-}
+# modbus_server's tables as the tag image's, matched by the function code that reads each.
+TABLES = {table: READ_TABLES[function] for function, (table, _) in READS.items()}
 
 
 class TagBackend:

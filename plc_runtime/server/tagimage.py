@@ -18,7 +18,8 @@ from array import array
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
-from plc_runtime.server.tagmap import ENCODINGS, Table, TagDef, TagMapError, TagSettings, WordOrder, tag_map
+from plc_runtime.modbus_tables import Table
+from plc_runtime.server.tagmap import ENCODINGS, TagDef, TagMapError, TagSettings, WordOrder, tag_map
 
 if TYPE_CHECKING:
     from plc_runtime.engine.hooks import RuntimeView  # not imported: the tag server process does without

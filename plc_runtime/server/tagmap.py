@@ -18,27 +18,11 @@ from typing import TYPE_CHECKING
 
 from plc_runtime.engine.hooks import STATUS
 from plc_runtime.lang.model import Location
+from plc_runtime.modbus_tables import Table
 
 if TYPE_CHECKING:
     from plc_runtime.loader import VarEntry
     from plc_runtime.project import Endpoint
-
-
-class Table(StrEnum):
-    """The four Modbus tables, named as the CSV and JSON exports spell them."""
-
-    COIL = "coil"
-    DISCRETE_INPUT = "discrete_input"
-    INPUT_REGISTER = "input_register"
-    HOLDING_REGISTER = "holding_register"
-
-    @property
-    def bits(self) -> bool:
-        return self in (Table.COIL, Table.DISCRETE_INPUT)
-
-    @property
-    def writable(self) -> bool:
-        return self in (Table.COIL, Table.HOLDING_REGISTER)
 
 
 class WordOrder(StrEnum):
