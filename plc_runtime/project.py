@@ -16,10 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from plc_runtime.lang.model import Location
+from plc_runtime.modbus_tables import Table
 
-TABLES = ("coils", "discrete_inputs", "input_registers", "holding_registers")
-BIT_TABLES = ("coils", "discrete_inputs")
-WRITABLE_TABLES = ("coils", "holding_registers")
 WORD_ORDERS = ("high_first", "low_first")
 # The engineering API's defaults: the HMI, a few event streams and scripts; a browser's idle keep-alive.
 API_CONNECTIONS = 64
@@ -41,14 +39,14 @@ class IoMap:
     """`count` consecutive PLC addresses from `plc` ↔ device `table` from `address`."""
 
     plc: Location
-    table: str
+    table: Table
     address: int
     count: int
 
     @property
     def registers(self) -> int:
         """Device addresses covered (bits, or 16-bit registers)."""
-        return self.count if self.table in BIT_TABLES else self.count * self.plc.words
+        return self.count if self.table.bits else self.count * self.plc.words
 
 
 @dataclass(frozen=True)
@@ -388,22 +386,26 @@ class _Reader:
             if key not in data:
                 raise self.fail(where, f"needs {key} (plc, table, address and optionally count)")
         loc = self.location(self.get(data, "plc", where, str), f"{where}.plc")
-        table = self.get(data, "table", where, str)
-        if table not in TABLES:
-            raise self.fail(f"{where}.table", f"is one of {', '.join(TABLES)}, got {table!r}")
+        name = self.get(data, "table", where, str)
+        try:
+            table = Table.named(name)
+        except ValueError:
+            raise self.fail(
+                f"{where}.table", f"is one of {', '.join(t.plural for t in Table)}, got {name!r}"
+            ) from None
         address = self.get(data, "address", where, int)
         count = self.get(data, "count", where, int, 1)
         if not 0 <= address <= 65535 or count < 1:
             raise self.fail(where, "address is 0..65535 and count at least 1")
         if loc.area == "M":
             raise self.fail(f"{where}.plc", "%M memory is not wired to devices; map %I inputs or %Q outputs")
-        if (loc.size == "X") != (table in BIT_TABLES):
+        if (loc.size == "X") != table.bits:
             raise self.fail(where, "%IX/%QX bits map to coils or discrete_inputs, %IW/%ID/%IL to registers")
         if loc.size == "B":
             raise self.fail(f"{where}.plc", "byte addresses (%IB/%QB) are not mapped to devices; use words")
-        if loc.area == "Q" and table not in WRITABLE_TABLES:
+        if loc.area == "Q" and not table.writable:
             raise self.fail(
-                f"{where}.table", f"outputs are written to coils or holding_registers, not {table}"
+                f"{where}.table", f"outputs are written to coils or holding_registers, not {name}"
             )
         mapping = IoMap(loc, table, address, count)
         if address + mapping.registers > 65536:

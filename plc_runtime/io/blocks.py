@@ -10,12 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from plc_runtime.engine.image import ProcessImage
+from plc_runtime.modbus_tables import Table
 from plc_runtime.project import Device, IoMap, ProjectError
 
 
 @dataclass(frozen=True)
 class Block:
-    table: str
+    table: Table
     address: int
     count: int  # device units: bits or registers
     elements: list[int]  # the image table

@@ -26,6 +26,7 @@ import time
 from dataclasses import dataclass
 
 from plc_runtime.io.shared import Segment, helper_config, say, wait
+from plc_runtime.modbus_tables import Table
 from plc_runtime.project import Device
 
 BACKOFF_S = (0.1, 2.0)  # first and longest wait between reconnect attempts (doubling)
@@ -34,20 +35,15 @@ ERROR_BYTES = 200
 STATUS = struct.Struct(f"<QBQQQH{ERROR_BYTES}s")
 STAMP = struct.Struct("<d")  # monotonic time of the inputs' read; 0.0: the device is down
 GUARD = struct.Struct("<dQ")  # stall budget in s (0: not guarded), stalls acknowledged; then safe words
-BIT_TABLES = ("coils", "discrete_inputs")
 
 
 @dataclass(frozen=True)
 class Span:
     """What the exchange needs of a mapping block: which table, where, how many units."""
 
-    table: str
+    table: Table
     address: int
     count: int
-
-    @property
-    def bits(self) -> bool:
-        return self.table in BIT_TABLES
 
 
 def words(spans: list[Span]) -> struct.Struct:
@@ -164,7 +160,7 @@ class Exchange:
             for span in self.outs:
                 part = values[at : at + span.count]
                 at += span.count
-                if span.table == "coils":
+                if span.table is Table.COIL:
                     response = client.write_coils(span.address, [bool(v) for v in part], device_id=unit)
                 else:
                     response = client.write_registers(span.address, list(part), device_id=unit)
@@ -172,15 +168,15 @@ class Exchange:
         self.written = max(self.written, seq)
         self._publish_status()
         read = {
-            "coils": client.read_coils,
-            "discrete_inputs": client.read_discrete_inputs,
-            "input_registers": client.read_input_registers,
-            "holding_registers": client.read_holding_registers,
+            Table.COIL: client.read_coils,
+            Table.DISCRETE_INPUT: client.read_discrete_inputs,
+            Table.INPUT_REGISTER: client.read_input_registers,
+            Table.HOLDING_REGISTER: client.read_holding_registers,
         }
         got: list[int] = []
         for span in self.ins:
             response = self._check(read[span.table](span.address, count=span.count, device_id=unit), span)
-            if span.bits:
+            if span.table.bits:
                 got.extend(int(b) for b in response.bits[: span.count])
             else:
                 got.extend(response.registers)
@@ -188,9 +184,8 @@ class Exchange:
 
     def _check(self, response, span: Span):
         if response.isError():
-            raise ConnectionError(
-                f"{span.table} {span.address}: Modbus exception {getattr(response, 'exception_code', '?')}"
-            )
+            code = getattr(response, "exception_code", "?")
+            raise ConnectionError(f"{span.table.plural} {span.address}: Modbus exception {code}")
         return response
 
     def _lost(self, reason: str) -> None:

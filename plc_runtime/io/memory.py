@@ -9,6 +9,7 @@ from __future__ import annotations
 from plant_sim.iomodule import IOModule, RegisterError
 from plc_runtime.engine.image import ProcessImage
 from plc_runtime.io.blocks import blocks
+from plc_runtime.modbus_tables import Table
 from plc_runtime.project import Device
 
 
@@ -18,12 +19,12 @@ class MemoryDriver:
         self.io = io
         self._ins, self._outs = blocks(device, image)
         self._read = {
-            "coils": io.read_coils,
-            "discrete_inputs": io.read_discrete_inputs,
-            "input_registers": io.read_input_registers,
-            "holding_registers": io.read_holding_registers,
+            Table.COIL: io.read_coils,
+            Table.DISCRETE_INPUT: io.read_discrete_inputs,
+            Table.INPUT_REGISTER: io.read_input_registers,
+            Table.HOLDING_REGISTER: io.read_holding_registers,
         }
-        self._write = {"coils": io.write_coils, "holding_registers": io.write_holding_registers}
+        self._write = {Table.COIL: io.write_coils, Table.HOLDING_REGISTER: io.write_holding_registers}
         self.errors = 0
         self.last_error = ""
 

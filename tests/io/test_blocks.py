@@ -12,6 +12,7 @@ from plc_runtime.io.blocks import blocks
 from plc_runtime.io.memory import MemoryDriver
 from plc_runtime.io.modbus import ModbusTcpDriver
 from plc_runtime.lang.model import Location
+from plc_runtime.modbus_tables import Table
 from plc_runtime.project import Device, IoMap
 
 
@@ -24,8 +25,8 @@ def device(order: str, *maps: IoMap) -> Device:
 )
 def test_double_words_follow_the_word_order(order, words):
     image = ProcessImage()
-    m_in = IoMap(Location("I", "D", (3,)), "input_registers", 0, 1)
-    m_out = IoMap(Location("Q", "D", (0,)), "holding_registers", 0, 1)
+    m_in = IoMap(Location("I", "D", (3,)), Table.INPUT_REGISTER, 0, 1)
+    m_out = IoMap(Location("Q", "D", (0,)), Table.HOLDING_REGISTER, 0, 1)
     (inp,), (out,) = blocks(device(order, m_in, m_out), image)
     inp.to_image(words)
     assert image.get(Location("I", "D", (3,))) == 0x12345678
@@ -37,8 +38,8 @@ def test_double_words_follow_the_word_order(order, words):
 
 def test_bits_and_words_and_the_codecs():
     image = ProcessImage()
-    bits = IoMap(Location("I", "X", (0, 6)), "discrete_inputs", 0, 4)
-    regs = IoMap(Location("I", "W", (0,)), "input_registers", 0, 2)
+    bits = IoMap(Location("I", "X", (0, 6)), Table.DISCRETE_INPUT, 0, 4)
+    regs = IoMap(Location("I", "W", (0,)), Table.INPUT_REGISTER, 0, 2)
     (b, w), _ = blocks(device("high_first", bits, regs), image)
     b.to_image([True, False, True, True])
     w.to_image([5850, 0xFFFF])
