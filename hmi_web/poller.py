@@ -16,9 +16,16 @@ from dataclasses import dataclass
 from pymodbus.client import AsyncModbusTcpClient
 from pymodbus.exceptions import ModbusException
 
-from hmi_web.tagdb import Block, Tag, TagDB
+from hmi_web.tagdb import BIT_TABLES, Block, Tag, TagDB
 
 log = logging.getLogger("hmi_web.poller")
+# The client's read of each table (function codes 01, 02, 04, 03), by the tag lists' table names.
+READERS = {
+    "coil": "read_coils",
+    "discrete_input": "read_discrete_inputs",
+    "input_register": "read_input_registers",
+    "holding_register": "read_holding_registers",
+}
 BACKOFF_MIN_S = 0.1
 BACKOFF_MAX_S = 5.0
 
@@ -136,12 +143,7 @@ class DevicePoller:
             await asyncio.sleep(delay)
 
     async def _read(self, block: Block) -> Sequence[int] | Sequence[bool]:
-        method = {
-            "coil": self.client.read_coils,
-            "discrete_input": self.client.read_discrete_inputs,
-            "input_register": self.client.read_input_registers,
-            "holding_register": self.client.read_holding_registers,
-        }[block.table]
+        method = getattr(self.client, READERS[block.table])
         async with self._lock:
             response = await method(block.start, count=block.count)
         if response.isError():
@@ -149,9 +151,7 @@ class DevicePoller:
                 f"{block.table} {block.start}..{block.start + block.count - 1} refused "
                 f"(exception {getattr(response, 'exception_code', '?')})"
             )
-        return (
-            response.bits[: block.count] if block.table in ("coil", "discrete_input") else response.registers
-        )
+        return response.bits[: block.count] if block.table in BIT_TABLES else response.registers
 
     async def write(self, table: str, address: int, value: bool | list[int]) -> None:
         """Write a coil or registers; DeviceError names the device when it refuses or does not answer."""

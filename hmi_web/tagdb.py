@@ -57,6 +57,7 @@ TABLE_ALIASES = {
     "holding_registers": "holding_register",
 }
 BIT_TABLES = ("coil", "discrete_input")
+WRITABLE_TABLES = ("coil", "holding_register")
 MAX_REGISTERS = 125
 MAX_BITS = 2000
 
@@ -89,7 +90,7 @@ class TagDef:
 
     @property
     def writable(self) -> bool:
-        return self.access == "rw" and self.table in ("coil", "holding_register")
+        return self.access == "rw" and self.table in WRITABLE_TABLES
 
     def decode(self, words: Sequence[int]) -> bool | int | float:
         """Words (or bits) as read from the device -> raw value."""
@@ -304,7 +305,7 @@ def _tag(row: Any, low_first: bool, where: str) -> TagDef:
     bits = table in BIT_TABLES
     if bits != (kind == "BOOL"):
         raise TagListError(f"{where}: {name}: a {kind} cannot live in the {table} table")
-    default_access = "rw" if table in ("coil", "holding_register") else "ro"
+    default_access = "rw" if table in WRITABLE_TABLES else "ro"
     access = str(row.get("access") or default_access).strip().lower()
     if access not in ("ro", "rw"):
         raise TagListError(f"{where}: {name}: `access` must be ro or rw")
