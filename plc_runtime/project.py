@@ -16,13 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from plc_runtime.lang.model import Location
+from plc_runtime.modbus_tables import Table
 
-TABLES = ("coils", "discrete_inputs", "input_registers", "holding_registers")
-BIT_TABLES = ("coils", "discrete_inputs")
-WRITABLE_TABLES = ("coils", "holding_registers")
 WORD_ORDERS = ("high_first", "low_first")
-# Registers per element of a located size on a register table.
-REGISTERS_PER = {"W": 1, "D": 2, "L": 4}
 # The engineering API's defaults: the HMI, a few event streams and scripts; a browser's idle keep-alive.
 API_CONNECTIONS = 64
 API_IDLE_S = 5.0
@@ -43,14 +39,14 @@ class IoMap:
     """`count` consecutive PLC addresses from `plc` ↔ device `table` from `address`."""
 
     plc: Location
-    table: str
+    table: Table
     address: int
     count: int
 
     @property
     def registers(self) -> int:
         """Device addresses covered (bits, or 16-bit registers)."""
-        return self.count if self.table in BIT_TABLES else self.count * REGISTERS_PER[self.plc.size]
+        return self.count if self.table.bits else self.count * self.plc.words
 
 
 @dataclass(frozen=True)
@@ -340,13 +336,9 @@ class _Reader:
             loc = Location.parse(text)
         except ValueError:
             raise self.fail(where, f"{text!r} is not a PLC address such as %IW0, %QX0.1 or %ID2") from None
-        if (
-            loc.partial
-            or (loc.size == "X" and len(loc.indices) != 2)
-            or (loc.size != "X" and len(loc.indices) != 1)
-        ):
+        if not loc.complete:
             raise self.fail(where, f"{text!r} is not a complete address (%IX byte.bit, %IW word, ...)")
-        if loc.size == "X" and loc.indices[1] > 7:
+        if not loc.bit_in_range:
             raise self.fail(where, f"{text!r}: a bit number is 0..7")
         return loc
 
@@ -394,22 +386,26 @@ class _Reader:
             if key not in data:
                 raise self.fail(where, f"needs {key} (plc, table, address and optionally count)")
         loc = self.location(self.get(data, "plc", where, str), f"{where}.plc")
-        table = self.get(data, "table", where, str)
-        if table not in TABLES:
-            raise self.fail(f"{where}.table", f"is one of {', '.join(TABLES)}, got {table!r}")
+        name = self.get(data, "table", where, str)
+        try:
+            table = Table.named(name)
+        except ValueError:
+            raise self.fail(
+                f"{where}.table", f"is one of {', '.join(t.plural for t in Table)}, got {name!r}"
+            ) from None
         address = self.get(data, "address", where, int)
         count = self.get(data, "count", where, int, 1)
         if not 0 <= address <= 65535 or count < 1:
             raise self.fail(where, "address is 0..65535 and count at least 1")
         if loc.area == "M":
             raise self.fail(f"{where}.plc", "%M memory is not wired to devices; map %I inputs or %Q outputs")
-        if (loc.size == "X") != (table in BIT_TABLES):
+        if (loc.size == "X") != table.bits:
             raise self.fail(where, "%IX/%QX bits map to coils or discrete_inputs, %IW/%ID/%IL to registers")
         if loc.size == "B":
             raise self.fail(f"{where}.plc", "byte addresses (%IB/%QB) are not mapped to devices; use words")
-        if loc.area == "Q" and table not in WRITABLE_TABLES:
+        if loc.area == "Q" and not table.writable:
             raise self.fail(
-                f"{where}.table", f"outputs are written to coils or holding_registers, not {table}"
+                f"{where}.table", f"outputs are written to coils or holding_registers, not {name}"
             )
         mapping = IoMap(loc, table, address, count)
         if address + mapping.registers > 65536:
@@ -422,11 +418,11 @@ class _Reader:
         for device in devices:
             for m in device.mappings:
                 for k in range(m.count):
-                    key = (m.plc.area, m.plc.size, _flat(m.plc) + k)
+                    key = (m.plc.area, m.plc.size, m.plc.flat + k)
                     if key in owner:
                         raise self.fail(
                             f"devices.{device.name}.map",
-                            f"%{m.plc.area}{m.plc.size} element {_flat(m.plc) + k} is mapped twice "
+                            f"%{m.plc.area}{m.plc.size} element {m.plc.flat + k} is mapped twice "
                             f"(also by device {owner[key]})",
                         )
                     owner[key] = device.name
@@ -441,11 +437,6 @@ class _Reader:
         plant = self.get(data, "plant", "sim", dict, {})
         setpoint = self.get(data, "setpoint", "sim", str)
         return Sim(self.get(data, "rig", "sim", str, "silva2013"), device, setpoint, plant)
-
-
-def _flat(loc: Location) -> int:
-    """Element index in its area and size: bits count byte*8+bit, other sizes their index."""
-    return loc.indices[0] * 8 + loc.indices[1] if loc.size == "X" else loc.indices[0]
 
 
 def _kind_name(kinds: tuple) -> str:

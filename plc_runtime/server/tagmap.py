@@ -18,27 +18,11 @@ from typing import TYPE_CHECKING
 
 from plc_runtime.engine.hooks import STATUS
 from plc_runtime.lang.model import Location
+from plc_runtime.modbus_tables import Table
 
 if TYPE_CHECKING:
     from plc_runtime.loader import VarEntry
     from plc_runtime.project import Endpoint
-
-
-class Table(StrEnum):
-    """The four Modbus tables, named as the CSV and JSON exports spell them."""
-
-    COIL = "coil"
-    DISCRETE_INPUT = "discrete_input"
-    INPUT_REGISTER = "input_register"
-    HOLDING_REGISTER = "holding_register"
-
-    @property
-    def bits(self) -> bool:
-        return self in (Table.COIL, Table.DISCRETE_INPUT)
-
-    @property
-    def writable(self) -> bool:
-        return self in (Table.COIL, Table.HOLDING_REGISTER)
 
 
 class WordOrder(StrEnum):
@@ -224,11 +208,9 @@ def _openplc_place(loc: Location | None, count: int) -> tuple[Table, int] | None
     if loc is None or loc.partial or (loc.area, loc.size) not in OPENPLC_MAP:
         return None
     table, start, step = OPENPLC_MAP[(loc.area, loc.size)]
-    index = loc.indices[0] * 8 + loc.indices[1] if loc.size == "X" else loc.indices[0]
-    limit = OPENPLC_INDICES * (8 if loc.size == "X" else 1)
-    if index >= limit or count != step:
+    if loc.flat >= Location.elements(loc.size, OPENPLC_INDICES) or count != step:
         return None
-    return table, start + index * step
+    return table, start + loc.flat * step
 
 
 # ---- exports for SCADA import (`plclab tags`) -------------------------------------------------------
