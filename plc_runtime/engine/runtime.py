@@ -99,6 +99,7 @@ class DeployReport:
     kept: list[str] = field(default_factory=list)
     reset: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    generation: int = 0  # the program generation running after it, read under the deploy lock
 
 
 LOCKSTEP_MIN_WATCHDOG_S = 0.5  # wall-clock floor of a lockstep scan's watchdog budget
@@ -366,7 +367,7 @@ class Runtime:
             try:
                 loaded = self._load(merged, wait)
             except CompileError as err:
-                report = DeployReport(False, err.diagnostics)
+                report = DeployReport(False, err.diagnostics, generation=self.generation)
             else:
                 with self._lock:
                     kept, reset = programs.transfer(self._loaded.instance, loaded.instance)
@@ -375,7 +376,8 @@ class Runtime:
                     snapshot = self._retain_snapshot()  # the values at the swap
                     deployed = Deployed(snapshot.time, self.generation, merged, disk, snapshot)
                 not_kept = self._keep(deployed)
-                report = DeployReport(True, [], kept, reset, [*loaded.warnings, *not_kept])
+                warnings = [*loaded.warnings, *not_kept]
+                report = DeployReport(True, [], kept, reset, warnings, deployed.generation)
         finally:
             self._deploy_lock.release()
         self._emit({"event": "deploy", "ok": report.ok, "kept": report.kept, "reset": report.reset,

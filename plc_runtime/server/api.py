@@ -6,8 +6,8 @@ thread beside the scan thread, which is how `plclab runtime` starts it, with the
 `load_token` keeps in the project's state directory. Every request passes `Guard` first (Host
 header, browser origin); changes, validate and the event stream need the token. Route handlers
 are plain functions that FastAPI runs on its thread pool: every Runtime method is thread-safe
-and returns quickly, except deploy, which compiles first and is serialized here so two deploys
-never race over the sources.
+and returns quickly, except deploy, which compiles first; the runtime serializes deploys, so two
+never race over the sources (the second is answered 503 at once).
 The route reference is docs/engineering-api.md; /openapi.json is generated from the models.
 """
 
@@ -265,7 +265,6 @@ def create_app(runtime: Runtime, token: str, hosts: Hosts) -> FastAPI:
     """The API application for `runtime`: changes, validate and /api/events need `token`, and every
     request a Host of `hosts` (and the token, when a browser sends it)."""
     programs = Programs(runtime)
-    deploying = threading.Lock()
     ladders = LadderViews(default_library())
     app = FastAPI(
         title="plclab engineering API",
@@ -401,9 +400,7 @@ def create_app(runtime: Runtime, token: str, hosts: Hosts) -> FastAPI:
 
         On compile errors (422) the running program is unchanged and every error is listed."""
         sources = programs.to_runtime(body.sources)
-        with deploying:
-            report = compiling(runtime.deploy, sources)
-            generation = runtime.generation
+        report = compiling(runtime.deploy, sources)
         if not report.ok:
             diagnostics = programs.diagnostics(report.diagnostics)
             more = f" (and {len(diagnostics) - 1} more)" if len(diagnostics) > 1 else ""
@@ -411,7 +408,11 @@ def create_app(runtime: Runtime, token: str, hosts: Hosts) -> FastAPI:
             refused = m.DeployRefused(detail=detail, diagnostics=diagnostics)
             return JSONResponse(refused.model_dump(), status_code=422)
         return m.DeployOut(
-            ok=True, generation=generation, kept=report.kept, reset=report.reset, warnings=report.warnings
+            ok=True,
+            generation=report.generation,
+            kept=report.kept,
+            reset=report.reset,
+            warnings=report.warnings,
         )
 
     # ---- run / stop / restart ------------------------------------------------------------------------

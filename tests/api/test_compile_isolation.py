@@ -117,3 +117,23 @@ def test_a_validate_while_another_compiles_is_told_to_come_back(served):
         {"detail": "a compile is running; try again when it has finished"},
     )
     assert second.headers["retry-after"] == "1" and first[0].json()["ok"]
+
+
+def test_a_deploy_while_another_deploys_is_told_to_come_back(served):
+    rt, client = served
+    text = (SILVA.parent / "silva2013.st").read_text() + big_program(BIG_STATEMENTS)
+    first: list[httpx.Response] = []
+    thread = threading.Thread(
+        target=lambda: first.append(client.post("/api/deploy", json={"sources": {"silva2013.st": text}}))
+    )
+    thread.start()
+    while not rt._compiler._lock.locked():
+        time.sleep(0.001)
+    second = client.post("/api/deploy", json={"sources": {}})
+    thread.join()
+    assert (second.status_code, second.json()) == (
+        503,
+        {"detail": "a deploy is running; try again when it has finished"},
+    )
+    assert second.headers["retry-after"] == "1"
+    assert first[0].json()["generation"] == rt.generation  # the generation of the deploy it made
