@@ -1,0 +1,138 @@
+"""Programs and online change: /api/programs (texts, errors, the live ladder view), /api/validate,
+/api/deploy."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+
+from plc_runtime.engine.runtime import Runtime
+from plc_runtime.ladder_flow import Flow, LadderProgram, NotLadder, program_objects
+from plc_runtime.ladder_render import render
+from plc_runtime.lang import ladder
+from plc_runtime.server import api_models as m
+from plc_runtime.server.api.deps import CHANGES, LaddersDep, ProgramsDep, RuntimeDep
+from plc_runtime.server.api.errors import BAD_VALUE, NOT_FOUND, REFUSED, UNAUTHORIZED, UnknownName
+from plc_runtime.server.api.program_files import Programs
+from plc_runtime.server.api.values import json_value
+
+router = APIRouter(prefix="/api", tags=["programs"])
+
+
+@router.get("/programs", response_model=list[m.ProgramOut])
+def list_programs(runtime: RuntimeDep, programs: ProgramsDep) -> list[m.ProgramOut]:
+    """Every program file with its running text and the errors of a refused latest deploy."""
+    return [_program(runtime, programs, name) for name in programs.keys]
+
+
+@router.get(
+    "/programs/{path:path}/ladder",
+    response_model=m.LadderOut,
+    responses={**NOT_FOUND, **REFUSED, **BAD_VALUE},
+)
+def get_ladder(
+    runtime: RuntimeDep, programs: ProgramsDep, ladders: LaddersDep, path: str, instance: str | None = None
+) -> m.LadderOut:
+    """A ladder (.ld) program's rungs as SVG with the live power flow from the current values.
+
+    Evaluated now from the variables (the scan is not involved); `instance` picks one of several
+    instances of the PROGRAM (default: the first)."""
+    key = programs.key(path)
+    loaded = runtime.loaded
+    try:
+        view = ladders.get(loaded.app.compiled, key)
+    except NotLadder as exc:
+        raise NotLadder(str(exc).replace(key, path)) from None  # the file as the client names it
+    objects = program_objects(loaded.instance, view.pou) if view.kind == "PROGRAM" else {}
+    chosen = next((n for n in objects if instance is None or n == instance.strip().upper()), None)
+    if instance is not None and chosen is None:
+        known = ", ".join(objects) or "none"
+        raise UnknownName(f"no running instance '{instance}' of {view.pou} (instances: {known})")
+    state = view.evaluate(objects[chosen]) if chosen else None
+    return m.LadderOut(
+        path=path,
+        pou=view.pou,
+        kind=view.kind,
+        instance=chosen,
+        instances=list(objects),
+        live=state is not None,
+        detail="" if state is not None else _not_live(view),
+        generation=runtime.generation,
+        svg=render(view.unit, state),
+        elements=[_ladder_element(k, rung, el, state) for k, rung, el in view.elements()],
+    )
+
+
+@router.get("/programs/{path:path}", response_model=m.ProgramOut, responses={**NOT_FOUND, **BAD_VALUE})
+def get_program(runtime: RuntimeDep, programs: ProgramsDep, path: str) -> m.ProgramOut:
+    """One program file: running text and current errors."""
+    return _program(runtime, programs, path)
+
+
+@router.post(
+    "/validate", response_model=m.ValidateOut, responses={**BAD_VALUE, **UNAUTHORIZED}, dependencies=CHANGES
+)
+def validate(runtime: RuntimeDep, programs: ProgramsDep, body: m.SourcesIn) -> m.ValidateOut:
+    """Compile the given texts (other files as running) without deploying."""
+    diagnostics = runtime.validate(programs.to_runtime(body.sources), wait=False)
+    return m.ValidateOut(ok=not diagnostics, diagnostics=programs.diagnostics(diagnostics))
+
+
+@router.post(
+    "/deploy",
+    response_model=m.DeployOut,
+    responses={422: {"model": m.DeployRefused}, **UNAUTHORIZED},
+    dependencies=CHANGES,
+)
+def deploy(runtime: RuntimeDep, programs: ProgramsDep, body: m.SourcesIn) -> m.DeployOut | JSONResponse:
+    """Online change: compile, then swap between two scans keeping every matching variable.
+
+    On compile errors (422) the running program is unchanged and every error is listed."""
+    report = runtime.deploy(
+        programs.to_runtime(body.sources), wait=False
+    )  # the runtime's lock: one at a time
+    if not report.ok:
+        diagnostics = programs.diagnostics(report.diagnostics)
+        more = f" (and {len(diagnostics) - 1} more)" if len(diagnostics) > 1 else ""
+        detail = f"deploy refused: {diagnostics[0].text}{more}; the running program is unchanged"
+        refused = m.DeployRefused(detail=detail, diagnostics=diagnostics)
+        return JSONResponse(refused.model_dump(), status_code=422)
+    return m.DeployOut(
+        ok=True, generation=report.generation, kept=report.kept, reset=report.reset, warnings=report.warnings
+    )
+
+
+def _program(runtime: Runtime, programs: Programs, name: str) -> m.ProgramOut:
+    key = programs.key(name)
+    mine = [d for d in programs.errors if d.path == key]
+    return m.ProgramOut(path=name, text=runtime.sources()[key], diagnostics=programs.diagnostics(mine))
+
+
+# ---- the live ladder view ----------------------------------------------------------------------------
+
+
+def _not_live(view: LadderProgram) -> str:
+    if view.kind == "PROGRAM":
+        return f"PROGRAM {view.pou} has no running instance, so its rungs are drawn without power"
+    return (
+        f"{view.pou} is a {view.kind}: its power flow depends on the call, so its rungs are drawn "
+        "without power; open the program that calls it"
+    )
+
+
+def _ladder_element(
+    key: str, rung: int, el: ladder.Element, state: dict[str, Flow] | None
+) -> m.LadderElementOut:
+    flow = state.get(key) if state is not None else None
+    branch = isinstance(el, ladder.Branch)
+    return m.LadderElementOut(
+        key=key,
+        rung=rung,
+        instruction="BRANCH" if branch else el.name,
+        operands="" if branch else el.text,
+        power_in=flow.into if flow else None,
+        power_out=flow.out if flow else None,
+        holds=flow.holds if flow else None,
+        value=json_value(flow.value) if flow else None,
+        readout=flow.readout if flow else "",
+    )
