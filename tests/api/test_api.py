@@ -356,6 +356,16 @@ def test_an_internal_error_is_one_json_sentence_not_a_traceback(rt, monkeypatch)
     }
 
 
+def test_a_model_the_api_builds_wrong_is_its_own_error_not_a_bad_value(rt, monkeypatch):
+    """A ValueError of the user's is 422; pydantic's ValidationError is one too, but the API's bug."""
+    status = rt.status
+    monkeypatch.setattr(rt, "status", lambda: {**status(), "generation": "first"})
+    with api_client(rt, raise_server_exceptions=False) as client:
+        response = client.get("/api/status")
+    assert response.status_code == 500
+    assert response.json()["detail"].startswith("internal error (ValidationError: 1 validation error")
+
+
 def test_the_api_writes_and_forces_variables_the_tag_server_exports_read_only(rt, running):
     """[tags] writable limits Modbus clients; the engineer's API, behind its token, reaches every variable."""
     tags = {t["name"]: t["access"] for t in running.get("/api/tags").json()["tags"]}

@@ -9,6 +9,7 @@ from typing import Any
 from fastapi import Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import ValidationError
 
 from plc_runtime.engine.compiling import CompileBusy
 from plc_runtime.engine.runtime import RuntimeStateError
@@ -66,5 +67,6 @@ Handler = Callable[[Request, Any], Coroutine[Any, Any, JSONResponse]]
 HANDLERS: dict[type[Exception], Handler] = {
     **dict.fromkeys(STATUS, refused),
     RequestValidationError: bad_request,
+    ValidationError: internal,  # a ValueError, but of a model the API builds: its bug, not the user's
     Exception: internal,
 }
