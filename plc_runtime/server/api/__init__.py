@@ -16,15 +16,13 @@ The route reference is docs/engineering-api.md; /openapi.json is generated from 
 
 from plc_runtime.server.api.app import create_app
 from plc_runtime.server.api.events import EVENT_QUEUE, EventStream
-from plc_runtime.server.api.guard import TOKEN_ENV, ApiToken, Guard, Hosts, load_token
+from plc_runtime.server.api.guard import ApiToken, Hosts, load_token
 from plc_runtime.server.api.serving import serve
 
 __all__ = [
     "EVENT_QUEUE",
-    "TOKEN_ENV",
     "ApiToken",
     "EventStream",
-    "Guard",
     "Hosts",
     "create_app",
     "load_token",

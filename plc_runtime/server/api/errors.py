@@ -39,7 +39,7 @@ STATUS: dict[type[Exception], int] = {
     TagMapError: 409,
     CompileBusy: 503,
 }
-RETRY = {CompileBusy: {"Retry-After": "1"}}  # a compile is running: come back in a second
+RETRY = {CompileBusy: {"Retry-After": "1"}}  # a compile or deploy is running: come back in a second
 
 
 async def refused(request: Request, exc: Exception) -> JSONResponse:
