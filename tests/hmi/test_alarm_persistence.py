@@ -9,8 +9,9 @@ from pathlib import Path
 from fastapi.testclient import TestClient
 
 from hmi_web.alarms import Alarms, analog_points, bool_point
-from hmi_web.app import COOKIE, create_app
+from hmi_web.app import create_app
 from hmi_web.config import AlarmDef
+from hmi_web.routes.deps import COOKIE
 from hmi_web.store import open_db
 from hmi_web.tagdb import TagDB, TagDef
 from tests.hmi.conftest import login, make_hmi, wait_for

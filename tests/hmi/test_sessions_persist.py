@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from hmi_web.app import COOKIE, create_app
+from hmi_web.app import create_app
 from hmi_web.config import ConfigError, parse_config
+from hmi_web.routes.deps import COOKIE
 from hmi_web.store import open_db
 from hmi_web.users import REFRESH_S, Users
 from tests.hmi.conftest import make_hmi

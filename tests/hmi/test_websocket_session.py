@@ -11,9 +11,10 @@ import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
-from hmi_web import app as app_module
-from hmi_web.app import COOKIE, create_app
+from hmi_web.app import create_app
 from hmi_web.poller import Endpoint
+from hmi_web.routes import ws as ws_route
+from hmi_web.routes.deps import COOKIE
 from hmi_web.users import token_hash
 from tests.hmi.conftest import free_port, login, make_hmi
 
@@ -49,7 +50,7 @@ def test_websocket_refuses_a_missing_unknown_or_foreign_session(hmi_client: Test
 def quiet_client(tmp_path, plc, monkeypatch) -> Iterator[TestClient]:
     """An HMI whose PLC never answers (nothing listens) and with no API: no poll, no update, so only
     the periodic session re-check can end a socket."""
-    monkeypatch.setattr(app_module, "WS_RECHECK_S", RECHECK_S)
+    monkeypatch.setattr(ws_route, "WS_RECHECK_S", RECHECK_S)
     hmi = make_hmi(tmp_path, plc)
     hmi = type(hmi)(replace(hmi.settings, plc=Endpoint("127.0.0.1", free_port()), api=None))
     hmi.users.set("ada", "viewer-pass", "viewer")

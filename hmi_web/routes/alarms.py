@@ -1,0 +1,52 @@
+"""The alarm list, acknowledgement, and the alarm history (JSON and CSV)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, HTTPException, Query, Response
+
+from hmi_web.poller import now_ms
+from hmi_web.routes.deps import AlarmsDep, AuditDep, HmiDep, Operator, Viewer
+
+router = APIRouter()
+
+
+@router.get("/api/alarms")
+async def alarms(_: Viewer, alarms: AlarmsDep) -> list[dict[str, Any]]:
+    return alarms.active()
+
+
+@router.post("/api/alarms/{alarm_id}/ack")
+async def ack(
+    alarm_id: int, session: Operator, hmi: HmiDep, alarms: AlarmsDep, audit: AuditDep
+) -> dict[str, Any]:
+    alarm = alarms.ack(alarm_id, session.user, now_ms())
+    if alarm is None:
+        raise HTTPException(404, f"no alarm {alarm_id} to acknowledge (it may be acknowledged and cleared)")
+    audit.record(session.user, "ack", alarm["name"], None, alarm["state"])
+    hmi.publish_alarms()
+    return alarm
+
+
+@router.get("/api/alarms/history")
+async def alarm_history(
+    _: Viewer,
+    alarms: AlarmsDep,
+    start: Annotated[int, Query(alias="from")] = 0,
+    end: Annotated[int | None, Query(alias="to")] = None,
+) -> list[dict[str, Any]]:
+    return alarms.history(start, now_ms() if end is None else end)
+
+
+@router.get("/api/alarms/history.csv")
+async def alarm_history_csv(
+    _: Viewer,
+    alarms: AlarmsDep,
+    start: Annotated[int, Query(alias="from")] = 0,
+    end: Annotated[int | None, Query(alias="to")] = None,
+) -> Response:
+    text = alarms.history_csv(start, now_ms() if end is None else end)
+    return Response(
+        text, media_type="text/csv", headers={"Content-Disposition": 'attachment; filename="alarms.csv"'}
+    )

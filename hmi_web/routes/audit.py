@@ -1,0 +1,30 @@
+"""The audit log, and the program texts its deploy entries name by SHA-256 (engineer and up)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, HTTPException, Query
+
+from hmi_web.poller import now_ms
+from hmi_web.routes.deps import AuditDep, Engineer
+
+router = APIRouter()
+
+
+@router.get("/api/audit")
+async def audit_log(
+    _: Engineer,
+    audit: AuditDep,
+    start: Annotated[int, Query(alias="from")] = 0,
+    end: Annotated[int | None, Query(alias="to")] = None,
+) -> list[dict[str, Any]]:
+    return audit.query(start, now_ms() if end is None else end)
+
+
+@router.get("/api/audit/texts/{sha256}")
+async def audit_text(sha256: str, _: Engineer, audit: AuditDep) -> dict[str, str]:
+    text = audit.text(sha256)
+    if text is None:
+        raise HTTPException(404, f"no program text with SHA-256 {sha256[:64]!r} in the audit log")
+    return {"sha256": sha256.lower(), "text": text}

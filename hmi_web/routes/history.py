@@ -1,0 +1,37 @@
+"""Trends: the historian's samples of trended tags over a time range, decimated on request."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, HTTPException, Query
+
+from hmi_web.poller import now_ms
+from hmi_web.routes.deps import HistorianDep, HmiDep, Viewer
+
+DEFAULT_HISTORY_MS = 60_000
+
+router = APIRouter()
+
+
+@router.get("/api/history")
+async def history(
+    _: Viewer,
+    hmi: HmiDep,
+    historian: HistorianDep,
+    tags: str,
+    start: Annotated[int | None, Query(alias="from")] = None,
+    end: Annotated[int | None, Query(alias="to")] = None,
+    max_points: int | None = None,
+) -> dict[str, Any]:
+    names = []
+    for name in filter(None, (n.strip() for n in tags.split(","))):
+        tag = hmi.db.get(name)
+        if tag is None or not tag.display.trend:
+            raise HTTPException(404, f"{name} is not a trended tag")
+        names.append(tag.name)
+    end = now_ms() if end is None else end
+    start = end - DEFAULT_HISTORY_MS if start is None else start
+    if max_points is not None and max_points < 2:
+        raise HTTPException(422, "max_points must be at least 2")
+    return await historian.query(names, start, end, max_points)

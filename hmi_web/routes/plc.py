@@ -1,0 +1,185 @@
+"""The PLC through the engineering API: status, programs and their ladder views, validate and deploy,
+run/stop/restart, forcing. The API's answers are passed through; the HMI adds roles and the audit."""
+
+from __future__ import annotations
+
+import asyncio
+from dataclasses import dataclass
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, HTTPException
+from fastapi.responses import JSONResponse
+
+from hmi_web.audit import Audit
+from hmi_web.engineering import (
+    EngineeringClient,
+    UpstreamError,
+    forced_route,
+    ladder_route,
+    program_path,
+    program_route,
+)
+from hmi_web.models import SourcesIn, ValueIn
+from hmi_web.routes.deps import AuditDep, Engineer, EngineeringDep, HmiDep, Viewer
+from hmi_web.service import Hmi
+from hmi_web.users import Session
+
+router = APIRouter()
+
+
+@dataclass(frozen=True)
+class Upstream:
+    """The engineering API as the routes call it: 503 without --api, 502 when it does not answer."""
+
+    client: EngineeringClient | None
+
+    async def call(self, method: str, path: str, body: Any = None) -> tuple[int, Any]:
+        if self.client is None:
+            raise HTTPException(503, "no engineering API: start the HMI with --api URL")
+        try:
+            reply = await self.client.call(method, path, body)
+        except UpstreamError as exc:
+            raise HTTPException(502, str(exc)) from None
+        return reply.status, reply.body
+
+    async def proxy(self, method: str, path: str, body: Any = None) -> JSONResponse:
+        status, payload = await self.call(method, path, body)
+        return JSONResponse(payload, status_code=status)
+
+
+def _upstream(engineering: EngineeringDep) -> Upstream:
+    return Upstream(engineering)
+
+
+Api = Annotated[Upstream, Depends(_upstream)]
+
+
+@router.get("/api/plc/status")
+async def plc_status(_: Viewer, api: Api) -> JSONResponse:
+    return await api.proxy("GET", "/api/status")
+
+
+@router.get("/api/plc/stats")
+async def plc_stats(_: Viewer, api: Api) -> JSONResponse:
+    return await api.proxy("GET", "/api/stats")
+
+
+@router.get("/api/plc/programs")
+async def plc_programs(_: Viewer, api: Api) -> JSONResponse:
+    return await api.proxy("GET", "/api/programs")
+
+
+async def _program_file(path: str, hmi: Hmi, api: Upstream) -> str:
+    """A file of the project as `path` names it, dot segments resolved: 400 if it leaves the program
+    files, 404 if the project has no such file; nothing else is forwarded under /api/programs/."""
+    try:
+        name = program_path(path)
+    except ValueError as exc:
+        raise HTTPException(400, str(exc)) from None
+    status = hmi.api_status
+    if status is None:
+        code, status = await api.call("GET", "/api/status")
+        if code != 200 or not isinstance(status, dict):
+            raise HTTPException(502, "the engineering API does not list the project's program files")
+    files = [str(f) for f in status.get("files", [])]
+    if name not in files:
+        raise HTTPException(404, f"no program file {name!r} in the project (files: {', '.join(files)})")
+    return name
+
+
+@router.get("/api/plc/programs/{path:path}/ladder")  # before the route below, which would take it
+async def plc_ladder(
+    path: str, _: Viewer, hmi: HmiDep, api: Api, instance: str | None = None
+) -> JSONResponse:
+    return await api.proxy("GET", ladder_route(await _program_file(path, hmi, api), instance))
+
+
+@router.get("/api/plc/programs/{path:path}")
+async def plc_program(path: str, _: Viewer, hmi: HmiDep, api: Api) -> JSONResponse:
+    return await api.proxy("GET", program_route(await _program_file(path, hmi, api)))
+
+
+@router.post("/api/plc/validate")
+async def plc_validate(body: SourcesIn, _: Engineer, api: Api) -> JSONResponse:
+    return await api.proxy("POST", "/api/validate", body.model_dump())
+
+
+@router.post("/api/plc/deploy")
+async def plc_deploy(
+    body: SourcesIn, session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api
+) -> JSONResponse:
+    old = {}
+    for path in body.sources:
+        try:
+            status, payload = await api.call("GET", program_route(program_path(path)))
+        except ValueError:  # not a file of the project: the runtime refuses the deploy
+            status, payload = 404, None
+        old[path] = payload.get("text") if status == 200 and isinstance(payload, dict) else None
+    status, payload = await api.call("POST", "/api/deploy", body.model_dump())
+    ok = status == 200
+    action = "deploy" if ok else "deploy_refused"
+    await asyncio.to_thread(audit.record_deploy, session.user, action, old, body.sources)
+    if ok:
+        await hmi.reload_map()
+    return JSONResponse(payload, status_code=status)
+
+
+async def _command(action: str, session: Session, hmi: Hmi, audit: Audit, api: Upstream) -> JSONResponse:
+    old = hmi.plc.get("state")
+    status, payload = await api.call("POST", f"/api/plc/{action}")
+    new = payload.get("state") if isinstance(payload, dict) else None
+    if status == 200:
+        audit.record(session.user, f"plc_{action}", "plc", old, new)
+    return JSONResponse(payload, status_code=status)
+
+
+@router.post("/api/plc/run")
+async def plc_run(session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api) -> JSONResponse:
+    return await _command("run", session, hmi, audit, api)
+
+
+@router.post("/api/plc/stop")
+async def plc_stop(session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api) -> JSONResponse:
+    return await _command("stop", session, hmi, audit, api)
+
+
+@router.post("/api/plc/restart")
+async def plc_restart(session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api) -> JSONResponse:
+    return await _command("restart", session, hmi, audit, api)
+
+
+@router.get("/api/plc/forced")
+async def plc_forced(_: Viewer, api: Api) -> JSONResponse:
+    return await api.proxy("GET", "/api/forced")
+
+
+def _forced(path: str) -> str:
+    try:
+        return forced_route(path)
+    except ValueError as exc:
+        raise HTTPException(400, str(exc)) from None
+
+
+async def _forced_value(path: str, api: Upstream) -> Any:
+    status, payload = await api.call("GET", "/api/forced")
+    if status != 200 or not isinstance(payload, list):
+        return None
+    return next((f.get("value") for f in payload if str(f.get("path", "")).upper() == path.upper()), None)
+
+
+@router.put("/api/plc/forced/{path}")
+async def plc_force(path: str, body: ValueIn, session: Engineer, audit: AuditDep, api: Api) -> JSONResponse:
+    old = await _forced_value(path, api)
+    status, payload = await api.call("PUT", _forced(path), {"value": body.value})
+    if status == 200:
+        audit.record(session.user, "force", path, old, body.value)
+    return JSONResponse(payload, status_code=status)
+
+
+@router.delete("/api/plc/forced/{path}")
+async def plc_unforce(path: str, session: Engineer, audit: AuditDep, api: Api) -> JSONResponse:
+    old = await _forced_value(path, api)
+    status, payload = await api.call("DELETE", _forced(path))
+    if status == 200:
+        audit.record(session.user, "unforce", path, old, None)
+    return JSONResponse(payload, status_code=status)

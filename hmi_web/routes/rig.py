@@ -1,0 +1,60 @@
+"""The rig: the mimic's geometry, the push presets, and the instructor's push and reset."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from fastapi import APIRouter, HTTPException
+
+from hmi_web.engineering import Rig
+from hmi_web.models import PushIn
+from hmi_web.poller import DeviceError
+from hmi_web.routes.deps import AuditDep, ConfigDep, HmiDep, Operator, Viewer
+from hmi_web.service import Hmi
+
+RIG_LIMIT = 32.767  # rad/s or N: the push registers are signed 16-bit thousandths
+
+router = APIRouter()
+
+
+def _rig(hmi: Hmi) -> Rig:
+    """Asked for only once a request is let through and its body checked: 503 comes after those."""
+    if hmi.rig is None:
+        raise HTTPException(503, "no rig is connected: start the HMI with --plant HOST:PORT")
+    return hmi.rig
+
+
+@router.get("/api/mimic")
+async def mimic(_: Viewer, config: ConfigDep) -> dict[str, Any]:
+    return dataclasses.asdict(config.mimic)
+
+
+@router.get("/api/rig/push")
+async def push_presets(_: Viewer, config: ConfigDep) -> dict[str, Any]:
+    return dataclasses.asdict(config.push)
+
+
+@router.post("/api/rig/push")
+async def push(body: PushIn, session: Operator, hmi: HmiDep, audit: AuditDep) -> dict[str, Any]:
+    if body.size is not None and abs(body.size) > RIG_LIMIT:
+        raise HTTPException(422, f"size must be within -{RIG_LIMIT}..{RIG_LIMIT}")
+    if body.duration is not None and not 0.001 <= body.duration <= 65.535:
+        raise HTTPException(422, "duration must be within 0.001..65.535 s")
+    try:
+        await _rig(hmi).push(body.what, body.size, body.duration)
+    except DeviceError as exc:
+        raise HTTPException(502, str(exc)) from None
+    new = {"size": body.size, "duration": body.duration}
+    audit.record(session.user, "rig_push", body.what, None, new)
+    return {"what": body.what, "size": body.size}
+
+
+@router.post("/api/rig/reset")
+async def reset(session: Operator, hmi: HmiDep, audit: AuditDep) -> dict[str, Any]:
+    try:
+        await _rig(hmi).reset()
+    except DeviceError as exc:
+        raise HTTPException(502, str(exc)) from None
+    audit.record(session.user, "rig_reset", "rig")
+    return {}

@@ -1,0 +1,79 @@
+"""The tag list (for this session's role) and tag writes, with the release of a command pulse."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from typing import Any
+
+from fastapi import APIRouter, HTTPException
+
+from hmi_web.models import ValueIn
+from hmi_web.poller import DeviceError, DevicePoller
+from hmi_web.routes.deps import AuditDep, HmiDep, Operator, Viewer
+from hmi_web.tagdb import TagDef
+
+router = APIRouter()
+
+
+@router.get("/api/tags")
+async def tags(session: Viewer, hmi: HmiDep) -> list[dict[str, Any]]:
+    out = []
+    for tag in hmi.db.tags.values():
+        d = tag.display
+        out.append(
+            {
+                "name": tag.name,
+                "type": tag.defn.type,
+                "access": tag.defn.access,
+                "unit": d.unit,
+                "description": d.description,
+                "writable": tag.defn.writable and session.allows(d.write),
+                "trend": d.trend,
+                "scale": d.scale,
+                "offset": d.offset,
+                "min": d.min,
+                "max": d.max,
+                "enum": list(d.enum) or None,
+                "device": tag.device,
+            }
+        )
+    return out
+
+
+@router.put("/api/tags/{name}")
+async def write_tag(
+    name: str, body: ValueIn, session: Operator, hmi: HmiDep, audit: AuditDep
+) -> dict[str, Any]:
+    tag = hmi.db.get(name)
+    if tag is None:
+        raise HTTPException(404, f"no tag {name!r}")
+    if not tag.defn.writable:
+        raise HTTPException(409, f"{tag.name} is read-only")
+    if not session.allows(tag.display.write):
+        raise HTTPException(
+            403,
+            f"writing {tag.name} needs the {tag.display.write} role; {session.user} is {session.role}",
+        )
+    try:
+        raw = tag.to_raw(body.value)
+    except ValueError as exc:
+        raise HTTPException(422, str(exc)) from None
+    old = tag.value
+    poller = hmi.poller(tag.device)
+    try:
+        await poller.write(tag.defn.table, tag.defn.address, tag.defn.encode(raw))
+    except DeviceError as exc:
+        raise HTTPException(502, f"{tag.name}: {exc}") from None
+    new = raw if isinstance(raw, bool) or isinstance(body.value, str) else body.value
+    audit.record(session.user, "write", tag.name, old, new)
+    if tag.display.pulse_ms and raw is True:
+        hmi.spawn(_release_after(poller, tag.defn, tag.display.pulse_ms / 1000))
+    return {"name": tag.name, "old": old, "new": new}
+
+
+async def _release_after(poller: DevicePoller, defn: TagDef, delay_s: float) -> None:
+    """The end of a command pulse: the BOOL back to false (a lost link leaves it to the program)."""
+    await asyncio.sleep(delay_s)
+    with contextlib.suppress(DeviceError):
+        await poller.write(defn.table, defn.address, defn.encode(False))

@@ -1,0 +1,47 @@
+"""The users and their roles (admin only); a new password also ends the account's log-in lockout."""
+
+from __future__ import annotations
+
+import asyncio
+
+from fastapi import APIRouter, HTTPException
+
+from hmi_web.models import UserIn
+from hmi_web.routes.deps import Admin, AuditDep, ThrottleDep, UsersDep
+from hmi_web.users import UserError
+
+router = APIRouter()
+
+
+@router.get("/api/users")
+async def list_users(_: Admin, users: UsersDep) -> list[dict[str, str]]:
+    return users.list()
+
+
+@router.post("/api/users")
+async def add_user(
+    body: UserIn, session: Admin, users: UsersDep, audit: AuditDep, throttle: ThrottleDep
+) -> dict[str, str]:
+    old = users.role_of(body.username)
+    if old == "admin" and body.role != "admin" and users.admins() == 1:
+        raise HTTPException(409, f"{body.username} is the last admin; make another admin first")
+    try:
+        await asyncio.to_thread(users.set, body.username, body.password, body.role)
+    except UserError as exc:
+        raise HTTPException(422, str(exc)) from None
+    audit.record(session.user, "user_add", body.username, old, body.role)
+    for kind, key in await asyncio.to_thread(throttle.unlock, body.username, ("account",)):
+        audit.record(session.user, "login_unlocked", f"{kind} {key}")
+    return {"user": body.username, "role": body.role}
+
+
+@router.delete("/api/users/{name}")
+async def delete_user(name: str, session: Admin, users: UsersDep, audit: AuditDep) -> dict[str, str]:
+    role = users.role_of(name)
+    if role is None:
+        raise HTTPException(404, f"no user {name!r}")
+    if role == "admin" and users.admins() == 1:
+        raise HTTPException(409, f"{name} is the last admin and cannot be deleted")
+    users.delete(name)
+    audit.record(session.user, "user_delete", name, role, None)
+    return {}
