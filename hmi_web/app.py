@@ -18,11 +18,35 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from hmi_web.errors import (
+    BadPath,
+    BadValue,
+    Forbidden,
+    NotConfigured,
+    NotFound,
+    NotLoggedIn,
+    Throttled,
+    Unreachable,
+    WrongState,
+)
 from hmi_web.routes import ROUTERS
 from hmi_web.routes.page import STATIC
 from hmi_web.service import Hmi
 
 log = logging.getLogger("hmi_web")
+
+# The one mapping of the HMI's refusals to HTTP statuses; the body is always {"detail": str(exc)}.
+ERRORS: dict[type[Exception], int] = {
+    BadPath: 400,  # a program path that leaves the project's files
+    NotLoggedIn: 401,
+    Forbidden: 403,  # role too low, CSRF token missing or wrong
+    NotFound: 404,  # unknown tag, alarm, user, program file, audit text
+    WrongState: 409,  # a read-only tag, the last admin
+    BadValue: 422,  # a value of the wrong type or range, a bad user name, role or password
+    Throttled: 429,  # a log-in in its wait or lockout (with Retry-After)
+    Unreachable: 502,  # the PLC, the rig or the engineering API does not answer
+    NotConfigured: 503,  # started without --api or --plant
+}
 
 
 @contextlib.asynccontextmanager
@@ -53,7 +77,15 @@ def create_app(hmi: Hmi) -> FastAPI:
     return app
 
 
+async def _refused(_request: Request, exc: Exception) -> JSONResponse:
+    status = next(code for kind, code in ERRORS.items() if isinstance(exc, kind))
+    return JSONResponse({"detail": str(exc)}, status_code=status, headers=getattr(exc, "headers", None))
+
+
 def _install_error_handlers(app: FastAPI) -> None:
+    for kind in ERRORS:
+        app.add_exception_handler(kind, _refused)
+
     @app.exception_handler(StarletteHTTPException)
     async def http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
         return JSONResponse({"detail": str(exc.detail)}, status_code=exc.status_code, headers=exc.headers)

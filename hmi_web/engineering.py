@@ -17,6 +17,7 @@ from urllib.parse import quote
 
 import httpx
 
+from hmi_web.errors import BadPath, Unreachable
 from hmi_web.poller import DevicePoller
 from hmi_web.tagdb import TagDef, parse_json
 
@@ -39,17 +40,17 @@ RIG_TAGS = (
 
 def program_path(path: str) -> str:
     """A program file's path with its dot segments resolved (the HTTP server has decoded it already), so
-    that what the HMI forwards stays under the runtime's /api/programs/; ValueError if it leaves it."""
+    that what the HMI forwards stays under the runtime's /api/programs/; BadPath if it leaves it."""
     parts: list[str] = []
     for segment in path.split("/"):
         if segment == "..":
             if not parts:
-                raise ValueError(f"the program path {path!r} leaves the project's program files")
+                raise BadPath(f"the program path {path!r} leaves the project's program files")
             parts.pop()
         elif segment not in ("", "."):
             parts.append(segment)
     if not parts:
-        raise ValueError(f"the program path {path!r} names no file")
+        raise BadPath(f"the program path {path!r} names no file")
     root = "/" if path.startswith("/") else ""  # a file outside the project is named by its absolute path
     return root + "/".join(parts)
 
@@ -68,11 +69,11 @@ def ladder_route(name: str, instance: str | None = None) -> str:
 def forced_route(path: str) -> str:
     """The runtime's route of one forced variable: the path quoted whole, never a dot segment."""
     if path in (".", ".."):
-        raise ValueError(f"{path!r} is not a variable path")
+        raise BadPath(f"{path!r} is not a variable path")
     return f"/api/forced/{quote(path, safe='')}"
 
 
-class UpstreamError(Exception):
+class UpstreamError(Unreachable):
     """The engineering API or the rig did not answer; the message names which and where."""
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pymodbus.client import AsyncModbusTcpClient
 from pymodbus.exceptions import ModbusException
 
+from hmi_web.errors import Unreachable
 from hmi_web.tagdb import Block, Tag, TagDB
 
 log = logging.getLogger("hmi_web.poller")
@@ -23,7 +24,7 @@ BACKOFF_MIN_S = 0.1
 BACKOFF_MAX_S = 5.0
 
 
-class DeviceError(Exception):
+class DeviceError(Unreachable):
     """A request the device did not answer or refused; the message names the device."""
 
 

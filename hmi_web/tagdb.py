@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from hmi_web.config import Display
+from hmi_web.errors import BadValue
 
 # Encoding type -> (registers, struct format of the big-endian value): the wire format of the
 # runtime's tag server (docs/tag-server.md), restated here because hmi_web talks to it only over TCP.
@@ -139,33 +140,33 @@ class Tag:
         return {"v": value, "q": str(self.quality), "t": self.time_ms}
 
     def to_raw(self, value: Any) -> bool | int | float:
-        """A value from a user (engineering units) -> the raw value; ValueError says why, naming the tag."""
+        """A value from a user (engineering units) -> the raw value; BadValue says why, naming the tag."""
         d, kind = self.display, self.defn.type
         unit = f" in {d.unit}" if d.unit else ""
         if kind == "BOOL":
             if isinstance(value, bool) or value in (0, 1):
                 return bool(value)
-            raise ValueError(f"{self.name} is a BOOL: expected true or false")
+            raise BadValue(f"{self.name} is a BOOL: expected true or false")
         if isinstance(value, str) and d.enum:
             names = [n.upper() for n in d.enum]
             if value.upper() not in names:
-                raise ValueError(f"{self.name} takes one of {', '.join(d.enum)}")
+                raise BadValue(f"{self.name} takes one of {', '.join(d.enum)}")
             value = names.index(value.upper())
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise ValueError(f"{self.name} is a {kind}{unit}: expected a number{_range(d)}")
+            raise BadValue(f"{self.name} is a {kind}{unit}: expected a number{_range(d)}")
         if (d.min is not None and value < d.min) or (d.max is not None and value > d.max):
-            raise ValueError(f"{self.name} is a {kind}{unit}: expected a number{_range(d)}")
+            raise BadValue(f"{self.name} is a {kind}{unit}: expected a number{_range(d)}")
         raw = (value - d.offset) / d.scale
         if kind in ("REAL", "LREAL"):
             if kind == "REAL" and abs(raw) > 3.4e38:
-                raise ValueError(f"{self.name} is a REAL: {value} is out of its range")
+                raise BadValue(f"{self.name} is a REAL: {value} is out of its range")
             return float(raw)
         if abs(raw - round(raw)) > 1e-9:
-            raise ValueError(f"{self.name} is a {kind}{unit}: expected a whole number{_range(d)}")
+            raise BadValue(f"{self.name} is a {kind}{unit}: expected a whole number{_range(d)}")
         raw = int(round(raw))
         low, high = _int_range(kind)
         if not low <= raw <= high:
-            raise ValueError(f"{self.name} is a {kind}: {value} is out of range {low}..{high}")
+            raise BadValue(f"{self.name} is a {kind}: {value} is out of range {low}..{high}")
         return raw
 
 

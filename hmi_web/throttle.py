@@ -59,6 +59,17 @@ class Refusal:
     retry_after_s: int
     locked: bool
 
+    def message(self) -> str:
+        """The one sentence of the 429 answer: how long, and for a lockout how to end it early."""
+        who = "this account" if self.kind == "account" else "this address"
+        if self.locked:
+            minutes = math.ceil(self.retry_after_s / 60)
+            return (
+                f"too many failed log-ins: {who} is locked out for {minutes} more minute(s); "
+                f"an admin can end it with plclab hmi --unlock {self.key}"
+            )
+        return f"too many failed log-ins for {who}: wait {self.retry_after_s} s before the next try"
+
 
 @dataclass(frozen=True)
 class Attempt:

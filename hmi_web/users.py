@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from hmi_web.config import ROLES
+from hmi_web.errors import BadValue
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS users (
@@ -38,7 +39,7 @@ REFRESH_S = 60.0
 MIN_PASSWORD = 8
 
 
-class UserError(ValueError):
+class UserError(BadValue):
     """A user name, role or password that cannot be used; the message names the field."""
 
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Query, Response
+from fastapi import APIRouter, Query, Response
 
+from hmi_web.errors import NotFound
 from hmi_web.poller import now_ms
 from hmi_web.routes.deps import AlarmsDep, AuditDep, HmiDep, Operator, Viewer
 
@@ -23,7 +24,7 @@ async def ack(
 ) -> dict[str, Any]:
     alarm = alarms.ack(alarm_id, session.user, now_ms())
     if alarm is None:
-        raise HTTPException(404, f"no alarm {alarm_id} to acknowledge (it may be acknowledged and cleared)")
+        raise NotFound(f"no alarm {alarm_id} to acknowledge (it may be acknowledged and cleared)")
     audit.record(session.user, "ack", alarm["name"], None, alarm["state"])
     hmi.publish_alarms()
     return alarm

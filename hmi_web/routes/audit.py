@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Query
+from fastapi import APIRouter, Query
 
+from hmi_web.errors import NotFound
 from hmi_web.poller import now_ms
 from hmi_web.routes.deps import AuditDep, Engineer
 
@@ -26,5 +27,5 @@ async def audit_log(
 async def audit_text(sha256: str, _: Engineer, audit: AuditDep) -> dict[str, str]:
     text = audit.text(sha256)
     if text is None:
-        raise HTTPException(404, f"no program text with SHA-256 {sha256[:64]!r} in the audit log")
+        raise NotFound(f"no program text with SHA-256 {sha256[:64]!r} in the audit log")
     return {"sha256": sha256.lower(), "text": text}

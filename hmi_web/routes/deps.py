@@ -7,13 +7,14 @@ import hmac
 from collections.abc import Awaitable, Callable
 from typing import Annotated
 
-from fastapi import Depends, HTTPException, Request
+from fastapi import Depends, Request
 from starlette.requests import HTTPConnection
 
 from hmi_web.alarms import Alarms
 from hmi_web.audit import Audit
 from hmi_web.config import Config
 from hmi_web.engineering import EngineeringClient
+from hmi_web.errors import Forbidden, NotLoggedIn
 from hmi_web.historian import Historian
 from hmi_web.service import Hmi
 from hmi_web.throttle import LoginThrottle
@@ -72,13 +73,13 @@ def need(role: str) -> Callable[..., Awaitable[Session]]:
     async def check(request: Request, users: UsersDep) -> Session:
         session = users.session(request.cookies.get(COOKIE))
         if session is None:
-            raise HTTPException(401, "not logged in (no valid session): log in first")
+            raise NotLoggedIn("not logged in (no valid session): log in first")
         if request.method not in SAFE_METHODS:
             given = request.headers.get(CSRF_HEADER, "")
             if not hmac.compare_digest(given.encode(), session.csrf.encode()):
-                raise HTTPException(403, "missing or wrong X-CSRF-Token header; reload the page")
+                raise Forbidden("missing or wrong X-CSRF-Token header; reload the page")
         if not session.allows(role):
-            raise HTTPException(403, f"this needs the {role} role; {session.user} is {session.role}")
+            raise Forbidden(f"this needs the {role} role; {session.user} is {session.role}")
         return session
 
     return check

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Query
+from fastapi import APIRouter, Query
 
+from hmi_web.errors import BadValue, NotFound
 from hmi_web.poller import now_ms
 from hmi_web.routes.deps import HistorianDep, HmiDep, Viewer
 
@@ -28,10 +29,10 @@ async def history(
     for name in filter(None, (n.strip() for n in tags.split(","))):
         tag = hmi.db.get(name)
         if tag is None or not tag.display.trend:
-            raise HTTPException(404, f"{name} is not a trended tag")
+            raise NotFound(f"{name} is not a trended tag")
         names.append(tag.name)
     end = now_ms() if end is None else end
     start = end - DEFAULT_HISTORY_MS if start is None else start
     if max_points is not None and max_points < 2:
-        raise HTTPException(422, "max_points must be at least 2")
+        raise BadValue("max_points must be at least 2")
     return await historian.query(names, start, end, max_points)

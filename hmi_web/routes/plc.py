@@ -7,18 +7,12 @@ import asyncio
 from dataclasses import dataclass
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, HTTPException
+from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse
 
 from hmi_web.audit import Audit
-from hmi_web.engineering import (
-    EngineeringClient,
-    UpstreamError,
-    forced_route,
-    ladder_route,
-    program_path,
-    program_route,
-)
+from hmi_web.engineering import EngineeringClient, forced_route, ladder_route, program_path, program_route
+from hmi_web.errors import BadPath, NotConfigured, NotFound, Unreachable
 from hmi_web.models import SourcesIn, ValueIn
 from hmi_web.routes.deps import AuditDep, Engineer, EngineeringDep, HmiDep, Viewer
 from hmi_web.service import Hmi
@@ -35,11 +29,8 @@ class Upstream:
 
     async def call(self, method: str, path: str, body: Any = None) -> tuple[int, Any]:
         if self.client is None:
-            raise HTTPException(503, "no engineering API: start the HMI with --api URL")
-        try:
-            reply = await self.client.call(method, path, body)
-        except UpstreamError as exc:
-            raise HTTPException(502, str(exc)) from None
+            raise NotConfigured("no engineering API: start the HMI with --api URL")
+        reply = await self.client.call(method, path, body)
         return reply.status, reply.body
 
     async def proxy(self, method: str, path: str, body: Any = None) -> JSONResponse:
@@ -72,18 +63,15 @@ async def plc_programs(_: Viewer, api: Api) -> JSONResponse:
 async def _program_file(path: str, hmi: Hmi, api: Upstream) -> str:
     """A file of the project as `path` names it, dot segments resolved: 400 if it leaves the program
     files, 404 if the project has no such file; nothing else is forwarded under /api/programs/."""
-    try:
-        name = program_path(path)
-    except ValueError as exc:
-        raise HTTPException(400, str(exc)) from None
+    name = program_path(path)
     status = hmi.api_status
     if status is None:
         code, status = await api.call("GET", "/api/status")
         if code != 200 or not isinstance(status, dict):
-            raise HTTPException(502, "the engineering API does not list the project's program files")
+            raise Unreachable("the engineering API does not list the project's program files")
     files = [str(f) for f in status.get("files", [])]
     if name not in files:
-        raise HTTPException(404, f"no program file {name!r} in the project (files: {', '.join(files)})")
+        raise NotFound(f"no program file {name!r} in the project (files: {', '.join(files)})")
     return name
 
 
@@ -112,7 +100,7 @@ async def plc_deploy(
     for path in body.sources:
         try:
             status, payload = await api.call("GET", program_route(program_path(path)))
-        except ValueError:  # not a file of the project: the runtime refuses the deploy
+        except BadPath:  # not a file of the project: the runtime refuses the deploy
             status, payload = 404, None
         old[path] = payload.get("text") if status == 200 and isinstance(payload, dict) else None
     status, payload = await api.call("POST", "/api/deploy", body.model_dump())
@@ -153,13 +141,6 @@ async def plc_forced(_: Viewer, api: Api) -> JSONResponse:
     return await api.proxy("GET", "/api/forced")
 
 
-def _forced(path: str) -> str:
-    try:
-        return forced_route(path)
-    except ValueError as exc:
-        raise HTTPException(400, str(exc)) from None
-
-
 async def _forced_value(path: str, api: Upstream) -> Any:
     status, payload = await api.call("GET", "/api/forced")
     if status != 200 or not isinstance(payload, list):
@@ -170,7 +151,7 @@ async def _forced_value(path: str, api: Upstream) -> Any:
 @router.put("/api/plc/forced/{path}")
 async def plc_force(path: str, body: ValueIn, session: Engineer, audit: AuditDep, api: Api) -> JSONResponse:
     old = await _forced_value(path, api)
-    status, payload = await api.call("PUT", _forced(path), {"value": body.value})
+    status, payload = await api.call("PUT", forced_route(path), {"value": body.value})
     if status == 200:
         audit.record(session.user, "force", path, old, body.value)
     return JSONResponse(payload, status_code=status)
@@ -179,7 +160,7 @@ async def plc_force(path: str, body: ValueIn, session: Engineer, audit: AuditDep
 @router.delete("/api/plc/forced/{path}")
 async def plc_unforce(path: str, session: Engineer, audit: AuditDep, api: Api) -> JSONResponse:
     old = await _forced_value(path, api)
-    status, payload = await api.call("DELETE", _forced(path))
+    status, payload = await api.call("DELETE", forced_route(path))
     if status == 200:
         audit.record(session.user, "unforce", path, old, None)
     return JSONResponse(payload, status_code=status)

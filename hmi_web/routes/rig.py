@@ -5,11 +5,11 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter
 
 from hmi_web.engineering import Rig
+from hmi_web.errors import BadValue, NotConfigured
 from hmi_web.models import PushIn
-from hmi_web.poller import DeviceError
 from hmi_web.routes.deps import AuditDep, ConfigDep, HmiDep, Operator, Viewer
 from hmi_web.service import Hmi
 
@@ -21,7 +21,7 @@ router = APIRouter()
 def _rig(hmi: Hmi) -> Rig:
     """Asked for only once a request is let through and its body checked: 503 comes after those."""
     if hmi.rig is None:
-        raise HTTPException(503, "no rig is connected: start the HMI with --plant HOST:PORT")
+        raise NotConfigured("no rig is connected: start the HMI with --plant HOST:PORT")
     return hmi.rig
 
 
@@ -38,13 +38,10 @@ async def push_presets(_: Viewer, config: ConfigDep) -> dict[str, Any]:
 @router.post("/api/rig/push")
 async def push(body: PushIn, session: Operator, hmi: HmiDep, audit: AuditDep) -> dict[str, Any]:
     if body.size is not None and abs(body.size) > RIG_LIMIT:
-        raise HTTPException(422, f"size must be within -{RIG_LIMIT}..{RIG_LIMIT}")
+        raise BadValue(f"size must be within -{RIG_LIMIT}..{RIG_LIMIT}")
     if body.duration is not None and not 0.001 <= body.duration <= 65.535:
-        raise HTTPException(422, "duration must be within 0.001..65.535 s")
-    try:
-        await _rig(hmi).push(body.what, body.size, body.duration)
-    except DeviceError as exc:
-        raise HTTPException(502, str(exc)) from None
+        raise BadValue("duration must be within 0.001..65.535 s")
+    await _rig(hmi).push(body.what, body.size, body.duration)
     new = {"size": body.size, "duration": body.duration}
     audit.record(session.user, "rig_push", body.what, None, new)
     return {"what": body.what, "size": body.size}
@@ -52,9 +49,6 @@ async def push(body: PushIn, session: Operator, hmi: HmiDep, audit: AuditDep) ->
 
 @router.post("/api/rig/reset")
 async def reset(session: Operator, hmi: HmiDep, audit: AuditDep) -> dict[str, Any]:
-    try:
-        await _rig(hmi).reset()
-    except DeviceError as exc:
-        raise HTTPException(502, str(exc)) from None
+    await _rig(hmi).reset()
     audit.record(session.user, "rig_reset", "rig")
     return {}

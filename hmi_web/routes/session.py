@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import asyncio
-import math
 from typing import Any
 
-from fastapi import APIRouter, HTTPException, Request, Response
+from fastapi import APIRouter, Request, Response
 
 from hmi_web.config import Config
+from hmi_web.errors import NotLoggedIn, Throttled
 from hmi_web.models import LoginIn
 from hmi_web.routes.deps import COOKIE, AuditDep, ConfigDep, ThrottleDep, UsersDep, Viewer
 from hmi_web.throttle import Refusal
@@ -34,7 +34,7 @@ async def login(
     client = request.client.host if request.client else "unknown"
     attempt = await asyncio.to_thread(throttle.begin, body.username, client)
     if isinstance(attempt, Refusal):
-        raise HTTPException(429, _refused(attempt), headers={"Retry-After": str(attempt.retry_after_s)})
+        raise Throttled(attempt.message(), attempt.retry_after_s)
     session = await asyncio.to_thread(users.login, body.username, body.password)
     if session is None:
         audit.record(attempt.account, "login_failed", "session", None, {"client": client})
@@ -42,7 +42,7 @@ async def login(
         for kind, key in attempt.locks(policy):
             lockout = {"failures": policy.lockout_after, "minutes": policy.lockout_s / 60}
             audit.record(attempt.account, "login_locked", f"{kind} {key}", None, lockout)
-        raise HTTPException(401, "wrong user name or password")
+        raise NotLoggedIn("wrong user name or password")
     await asyncio.to_thread(throttle.succeeded, attempt)
     audit.record(session.user, "login", "session", None, {"client": client})
     response.set_cookie(COOKIE, session.token, **_cookie(config))
@@ -62,14 +62,3 @@ async def logout(
 @router.get("/auth/me")
 async def me(session: Viewer) -> dict[str, str]:
     return session.public()
-
-
-def _refused(refusal: Refusal) -> str:
-    who = "this account" if refusal.kind == "account" else "this address"
-    if refusal.locked:
-        minutes = math.ceil(refusal.retry_after_s / 60)
-        return (
-            f"too many failed log-ins: {who} is locked out for {minutes} more minute(s); "
-            f"an admin can end it with plclab hmi --unlock {refusal.key}"
-        )
-    return f"too many failed log-ins for {who}: wait {refusal.retry_after_s} s before the next try"

@@ -6,8 +6,9 @@ import asyncio
 import contextlib
 from typing import Any
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter
 
+from hmi_web.errors import Forbidden, NotFound, WrongState
 from hmi_web.models import ValueIn
 from hmi_web.poller import DeviceError, DevicePoller
 from hmi_web.routes.deps import AuditDep, HmiDep, Operator, Viewer
@@ -47,24 +48,20 @@ async def write_tag(
 ) -> dict[str, Any]:
     tag = hmi.db.get(name)
     if tag is None:
-        raise HTTPException(404, f"no tag {name!r}")
+        raise NotFound(f"no tag {name!r}")
     if not tag.defn.writable:
-        raise HTTPException(409, f"{tag.name} is read-only")
+        raise WrongState(f"{tag.name} is read-only")
     if not session.allows(tag.display.write):
-        raise HTTPException(
-            403,
+        raise Forbidden(
             f"writing {tag.name} needs the {tag.display.write} role; {session.user} is {session.role}",
         )
-    try:
-        raw = tag.to_raw(body.value)
-    except ValueError as exc:
-        raise HTTPException(422, str(exc)) from None
+    raw = tag.to_raw(body.value)
     old = tag.value
     poller = hmi.poller(tag.device)
     try:
         await poller.write(tag.defn.table, tag.defn.address, tag.defn.encode(raw))
     except DeviceError as exc:
-        raise HTTPException(502, f"{tag.name}: {exc}") from None
+        raise DeviceError(f"{tag.name}: {exc}") from None
     new = raw if isinstance(raw, bool) or isinstance(body.value, str) else body.value
     audit.record(session.user, "write", tag.name, old, new)
     if tag.display.pulse_ms and raw is True:

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import asyncio
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter
 
+from hmi_web.errors import NotFound, WrongState
 from hmi_web.models import UserIn
 from hmi_web.routes.deps import Admin, AuditDep, ThrottleDep, UsersDep
-from hmi_web.users import UserError
 
 router = APIRouter()
 
@@ -24,11 +24,8 @@ async def add_user(
 ) -> dict[str, str]:
     old = users.role_of(body.username)
     if old == "admin" and body.role != "admin" and users.admins() == 1:
-        raise HTTPException(409, f"{body.username} is the last admin; make another admin first")
-    try:
-        await asyncio.to_thread(users.set, body.username, body.password, body.role)
-    except UserError as exc:
-        raise HTTPException(422, str(exc)) from None
+        raise WrongState(f"{body.username} is the last admin; make another admin first")
+    await asyncio.to_thread(users.set, body.username, body.password, body.role)
     audit.record(session.user, "user_add", body.username, old, body.role)
     for kind, key in await asyncio.to_thread(throttle.unlock, body.username, ("account",)):
         audit.record(session.user, "login_unlocked", f"{kind} {key}")
@@ -39,9 +36,9 @@ async def add_user(
 async def delete_user(name: str, session: Admin, users: UsersDep, audit: AuditDep) -> dict[str, str]:
     role = users.role_of(name)
     if role is None:
-        raise HTTPException(404, f"no user {name!r}")
+        raise NotFound(f"no user {name!r}")
     if role == "admin" and users.admins() == 1:
-        raise HTTPException(409, f"{name} is the last admin and cannot be deleted")
+        raise WrongState(f"{name} is the last admin and cannot be deleted")
     users.delete(name)
     audit.record(session.user, "user_delete", name, role, None)
     return {}
