@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from hmi_web.config import ROLES
-from hmi_web.errors import BadValue
+from hmi_web.errors import BadValue, NotFound, WrongState
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS users (
@@ -41,6 +41,10 @@ MIN_PASSWORD = 8
 
 class UserError(BadValue):
     """A user name, role or password that cannot be used; the message names the field."""
+
+
+class LastAdmin(WrongState):
+    """The last admin cannot be deleted or demoted: nobody could manage the users any more."""
 
 
 def hash_password(password: str, salt: bytes) -> bytes:
@@ -94,8 +98,12 @@ class Users:
         row = self.db.execute("SELECT role FROM users WHERE name = ?", (name,)).fetchone()
         return row[0] if row else None
 
-    def set(self, name: str, password: str, role: str) -> None:
-        """Create a user, or give an existing one a new password and role."""
+    def set(self, name: str, password: str, role: str, keep_an_admin: bool = False) -> str | None:
+        """Create a user, or give an existing one a new password and role; the role it had (None: new).
+        With `keep_an_admin` (an admin's change through the HMI) the last admin is not demoted."""
+        old = self.role_of(name)
+        if keep_an_admin and old == "admin" and role != "admin" and self.admins() == 1:
+            raise LastAdmin(f"{name} is the last admin; make another admin first")
         if (
             not name
             or not name.replace("_", "").replace("-", "").replace(".", "").isalnum()
@@ -115,11 +123,19 @@ class Users:
                 (name, role, salt, hashed),
             )
             self._drop_sessions(name)
+        return old
 
-    def delete(self, name: str) -> None:
+    def delete(self, name: str) -> str:
+        """Delete a user and end its sessions; the role it had. NotFound, or LastAdmin for the last admin."""
         with self._lock:
+            role = self.role_of(name)
+            if role is None:
+                raise NotFound(f"no user {name!r}")
+            if role == "admin" and self.admins() == 1:
+                raise LastAdmin(f"{name} is the last admin and cannot be deleted")
             self.db.execute("DELETE FROM users WHERE name = ?", (name,))
             self._drop_sessions(name)
+        return role
 
     def admins(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM users WHERE role = 'admin'").fetchone()[0]

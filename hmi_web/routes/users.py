@@ -6,7 +6,6 @@ import asyncio
 
 from fastapi import APIRouter
 
-from hmi_web.errors import NotFound, WrongState
 from hmi_web.models import UserIn
 from hmi_web.routes.deps import Admin, AuditDep, ThrottleDep, UsersDep
 
@@ -22,10 +21,7 @@ async def list_users(_: Admin, users: UsersDep) -> list[dict[str, str]]:
 async def add_user(
     body: UserIn, session: Admin, users: UsersDep, audit: AuditDep, throttle: ThrottleDep
 ) -> dict[str, str]:
-    old = users.role_of(body.username)
-    if old == "admin" and body.role != "admin" and users.admins() == 1:
-        raise WrongState(f"{body.username} is the last admin; make another admin first")
-    await asyncio.to_thread(users.set, body.username, body.password, body.role)
+    old = await asyncio.to_thread(users.set, body.username, body.password, body.role, keep_an_admin=True)
     audit.record(session.user, "user_add", body.username, old, body.role)
     for kind, key in await asyncio.to_thread(throttle.unlock, body.username, ("account",)):
         audit.record(session.user, "login_unlocked", f"{kind} {key}")
@@ -34,11 +30,6 @@ async def add_user(
 
 @router.delete("/api/users/{name}")
 async def delete_user(name: str, session: Admin, users: UsersDep, audit: AuditDep) -> dict[str, str]:
-    role = users.role_of(name)
-    if role is None:
-        raise NotFound(f"no user {name!r}")
-    if role == "admin" and users.admins() == 1:
-        raise WrongState(f"{name} is the last admin and cannot be deleted")
-    users.delete(name)
+    role = users.delete(name)
     audit.record(session.user, "user_delete", name, role, None)
     return {}
