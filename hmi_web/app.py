@@ -61,7 +61,15 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
 
 def create_app(hmi: Hmi) -> FastAPI:
     """Every route is async: the HMI's state belongs to the event loop (no route runs on a thread)."""
-    app = FastAPI(title="plclab HMI", lifespan=_lifespan, docs_url=None, redoc_url=None, openapi_url=None)
+    app = FastAPI(
+        title="plclab HMI",
+        description="The SCADA HMI's HTTP routes (docs/hmi.md): sessions, tags, trends, alarms, the rig, "
+        'the PLC through the engineering API, audit and users. Every refusal is {"detail": one sentence}.',
+        lifespan=_lifespan,
+        docs_url=None,
+        redoc_url=None,
+        openapi_url="/openapi.json",  # no plant data: the routes and their answers, read without a session
+    )
     app.state.hmi = hmi
     app.state.users = hmi.users
     app.state.audit = hmi.audit

@@ -3,7 +3,7 @@
 Everything runs on one asyncio loop. After each poll cycle of a device the poller calls
 `on_poll`, which records the trended tags, evaluates the alarms and hands the changes to every
 subscribed WebSocket client (coalesced per client, so a slow browser gets the latest values, not a
-backlog). The HTTP routes (app.py) only read this state and call its write paths.
+backlog). The HTTP routes (hmi_web/routes/) only read this state and call its write paths.
 """
 
 from __future__ import annotations

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
 
 from fastapi import APIRouter
 
 from hmi_web.engineering import Rig
 from hmi_web.errors import BadValue, NotConfigured
-from hmi_web.models import PushIn
+from hmi_web.models import Done, MimicOut, PushIn, PushOut, PushPresetsOut, problems
 from hmi_web.routes.deps import AuditDep, ConfigDep, HmiDep, Operator, Viewer
 from hmi_web.service import Hmi
 
@@ -25,18 +24,18 @@ def _rig(hmi: Hmi) -> Rig:
     return hmi.rig
 
 
-@router.get("/api/mimic")
-async def mimic(_: Viewer, config: ConfigDep) -> dict[str, Any]:
-    return dataclasses.asdict(config.mimic)
+@router.get("/api/mimic", responses=problems(401))
+async def mimic(_: Viewer, config: ConfigDep) -> MimicOut:
+    return MimicOut(**dataclasses.asdict(config.mimic))
 
 
-@router.get("/api/rig/push")
-async def push_presets(_: Viewer, config: ConfigDep) -> dict[str, Any]:
-    return dataclasses.asdict(config.push)
+@router.get("/api/rig/push", responses=problems(401))
+async def push_presets(_: Viewer, config: ConfigDep) -> PushPresetsOut:
+    return PushPresetsOut(**dataclasses.asdict(config.push))
 
 
-@router.post("/api/rig/push")
-async def push(body: PushIn, session: Operator, hmi: HmiDep, audit: AuditDep) -> dict[str, Any]:
+@router.post("/api/rig/push", responses=problems(401, 403, 422, 502, 503))
+async def push(body: PushIn, session: Operator, hmi: HmiDep, audit: AuditDep) -> PushOut:
     if body.size is not None and abs(body.size) > RIG_LIMIT:
         raise BadValue(f"size must be within -{RIG_LIMIT}..{RIG_LIMIT}")
     if body.duration is not None and not 0.001 <= body.duration <= 65.535:
@@ -44,11 +43,11 @@ async def push(body: PushIn, session: Operator, hmi: HmiDep, audit: AuditDep) ->
     await _rig(hmi).push(body.what, body.size, body.duration)
     new = {"size": body.size, "duration": body.duration}
     audit.record(session.user, "rig_push", body.what, None, new)
-    return {"what": body.what, "size": body.size}
+    return PushOut(what=body.what, size=body.size)
 
 
-@router.post("/api/rig/reset")
-async def reset(session: Operator, hmi: HmiDep, audit: AuditDep) -> dict[str, Any]:
+@router.post("/api/rig/reset", responses=problems(401, 403, 502, 503))
+async def reset(session: Operator, hmi: HmiDep, audit: AuditDep) -> Done:
     await _rig(hmi).reset()
     audit.record(session.user, "rig_reset", "rig")
-    return {}
+    return Done()

@@ -9,7 +9,7 @@ from fastapi import APIRouter, Request, Response
 
 from hmi_web.config import Config
 from hmi_web.errors import NotLoggedIn, Throttled
-from hmi_web.models import LoginIn
+from hmi_web.models import Done, LoginIn, SessionOut, problems
 from hmi_web.routes.deps import COOKIE, AuditDep, ConfigDep, ThrottleDep, UsersDep, Viewer
 from hmi_web.throttle import Refusal
 
@@ -21,7 +21,7 @@ def _cookie(config: Config) -> dict[str, Any]:
     return {"path": "/", "httponly": True, "samesite": "strict", "secure": config.secure_cookie}
 
 
-@router.post("/auth/login")
+@router.post("/auth/login", responses=problems(401, 422, 429))
 async def login(
     body: LoginIn,
     request: Request,
@@ -30,7 +30,8 @@ async def login(
     throttle: ThrottleDep,
     audit: AuditDep,
     config: ConfigDep,
-) -> dict[str, str]:
+) -> SessionOut:
+    """A session cookie (HttpOnly, SameSite=Strict) and the session's CSRF token."""
     client = request.client.host if request.client else "unknown"
     attempt = await asyncio.to_thread(throttle.begin, body.username, client)
     if isinstance(attempt, Refusal):
@@ -46,19 +47,19 @@ async def login(
     await asyncio.to_thread(throttle.succeeded, attempt)
     audit.record(session.user, "login", "session", None, {"client": client})
     response.set_cookie(COOKIE, session.token, **_cookie(config))
-    return session.public()
+    return SessionOut(**session.public())
 
 
-@router.post("/auth/logout")
+@router.post("/auth/logout", responses=problems(401, 403))
 async def logout(
     session: Viewer, response: Response, users: UsersDep, audit: AuditDep, config: ConfigDep
-) -> dict[str, str]:
+) -> Done:
     users.logout(session.token)
     audit.record(session.user, "logout", "session")
     response.delete_cookie(COOKIE, **_cookie(config))
-    return {}
+    return Done()
 
 
-@router.get("/auth/me")
-async def me(session: Viewer) -> dict[str, str]:
-    return session.public()
+@router.get("/auth/me", responses=problems(401))
+async def me(session: Viewer) -> SessionOut:
+    return SessionOut(**session.public())

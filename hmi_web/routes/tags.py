@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from typing import Any
 
 from fastapi import APIRouter
 
 from hmi_web.errors import Forbidden, NotFound, WrongState
-from hmi_web.models import ValueIn
+from hmi_web.models import TagOut, ValueIn, WriteOut, problems
 from hmi_web.poller import DeviceError, DevicePoller
 from hmi_web.routes.deps import AuditDep, HmiDep, Operator, Viewer
 from hmi_web.tagdb import TagDef
@@ -17,35 +16,34 @@ from hmi_web.tagdb import TagDef
 router = APIRouter()
 
 
-@router.get("/api/tags")
-async def tags(session: Viewer, hmi: HmiDep) -> list[dict[str, Any]]:
+@router.get("/api/tags", responses=problems(401))
+async def tags(session: Viewer, hmi: HmiDep) -> list[TagOut]:
     out = []
     for tag in hmi.db.tags.values():
         d = tag.display
         out.append(
-            {
-                "name": tag.name,
-                "type": tag.defn.type,
-                "access": tag.defn.access,
-                "unit": d.unit,
-                "description": d.description,
-                "writable": tag.defn.writable and session.allows(d.write),
-                "trend": d.trend,
-                "scale": d.scale,
-                "offset": d.offset,
-                "min": d.min,
-                "max": d.max,
-                "enum": list(d.enum) or None,
-                "device": tag.device,
-            }
+            TagOut(
+                name=tag.name,
+                type=tag.defn.type,
+                access=tag.defn.access,
+                unit=d.unit,
+                description=d.description,
+                writable=tag.defn.writable and session.allows(d.write),
+                trend=d.trend,
+                scale=d.scale,
+                offset=d.offset,
+                min=d.min,
+                max=d.max,
+                enum=list(d.enum) or None,
+                device=tag.device,
+            )
         )
     return out
 
 
-@router.put("/api/tags/{name}")
-async def write_tag(
-    name: str, body: ValueIn, session: Operator, hmi: HmiDep, audit: AuditDep
-) -> dict[str, Any]:
+@router.put("/api/tags/{name}", responses=problems(401, 403, 404, 409, 422, 502))
+async def write_tag(name: str, body: ValueIn, session: Operator, hmi: HmiDep, audit: AuditDep) -> WriteOut:
+    """Answered once the device accepted the write (the PLC applies it at its next scan)."""
     tag = hmi.db.get(name)
     if tag is None:
         raise NotFound(f"no tag {name!r}")
@@ -53,7 +51,7 @@ async def write_tag(
         raise WrongState(f"{tag.name} is read-only")
     if not session.allows(tag.display.write):
         raise Forbidden(
-            f"writing {tag.name} needs the {tag.display.write} role; {session.user} is {session.role}",
+            f"writing {tag.name} needs the {tag.display.write} role; {session.user} is {session.role}"
         )
     raw = tag.to_raw(body.value)
     old = tag.value
@@ -66,7 +64,7 @@ async def write_tag(
     audit.record(session.user, "write", tag.name, old, new)
     if tag.display.pulse_ms and raw is True:
         hmi.spawn(_release_after(poller, tag.defn, tag.display.pulse_ms / 1000))
-    return {"name": tag.name, "old": old, "new": new}
+    return WriteOut(name=tag.name, old=old, new=new)
 
 
 async def _release_after(poller: DevicePoller, defn: TagDef, delay_s: float) -> None:
