@@ -21,7 +21,7 @@ from hmi_web.users import Session
 router = APIRouter()
 
 
-def passed(route: str, *codes: int) -> dict[int | str, dict[str, Any]]:
+def _passed(route: str, *codes: int) -> dict[int | str, dict[str, Any]]:
     """A route's `responses`: the engineering API's answer to `route`, passed through with its status."""
     described = {200: {"description": f"the engineering API's answer to {route} (docs/engineering-api.md)"}}
     return {**described, **problems(*codes, 502, 503)}
@@ -51,17 +51,17 @@ def _upstream(engineering: EngineeringDep) -> Upstream:
 Api = Annotated[Upstream, Depends(_upstream)]
 
 
-@router.get("/api/plc/status", responses=passed("GET /api/status", 401))
+@router.get("/api/plc/status", responses=_passed("GET /api/status", 401))
 async def plc_status(_: Viewer, api: Api) -> JSONResponse:
     return await api.proxy("GET", "/api/status")
 
 
-@router.get("/api/plc/stats", responses=passed("GET /api/stats", 401))
+@router.get("/api/plc/stats", responses=_passed("GET /api/stats", 401))
 async def plc_stats(_: Viewer, api: Api) -> JSONResponse:
     return await api.proxy("GET", "/api/stats")
 
 
-@router.get("/api/plc/programs", responses=passed("GET /api/programs", 401))
+@router.get("/api/plc/programs", responses=_passed("GET /api/programs", 401))
 async def plc_programs(_: Viewer, api: Api) -> JSONResponse:
     return await api.proxy("GET", "/api/programs")
 
@@ -84,7 +84,7 @@ async def _program_file(path: str, hmi: Hmi, api: Upstream) -> str:
 # Before the route below, which would take it.
 @router.get(
     "/api/plc/programs/{path:path}/ladder",
-    responses=passed("GET /api/programs/{path}/ladder", 400, 401, 404, 422),
+    responses=_passed("GET /api/programs/{path}/ladder", 400, 401, 404, 422),
 )
 async def plc_ladder(
     path: str, _: Viewer, hmi: HmiDep, api: Api, instance: str | None = None
@@ -92,17 +92,19 @@ async def plc_ladder(
     return await api.proxy("GET", ladder_route(await _program_file(path, hmi, api), instance))
 
 
-@router.get("/api/plc/programs/{path:path}", responses=passed("GET /api/programs/{path}", 400, 401, 404, 422))
+@router.get(
+    "/api/plc/programs/{path:path}", responses=_passed("GET /api/programs/{path}", 400, 401, 404, 422)
+)
 async def plc_program(path: str, _: Viewer, hmi: HmiDep, api: Api) -> JSONResponse:
     return await api.proxy("GET", program_route(await _program_file(path, hmi, api)))
 
 
-@router.post("/api/plc/validate", responses=passed("POST /api/validate", 401, 403, 422))
+@router.post("/api/plc/validate", responses=_passed("POST /api/validate", 401, 403, 422))
 async def plc_validate(body: SourcesIn, _: Engineer, api: Api) -> JSONResponse:
     return await api.proxy("POST", "/api/validate", body.model_dump())
 
 
-@router.post("/api/plc/deploy", responses=passed("POST /api/deploy", 401, 403, 422))
+@router.post("/api/plc/deploy", responses=_passed("POST /api/deploy", 401, 403, 422))
 async def plc_deploy(
     body: SourcesIn, session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api
 ) -> JSONResponse:
@@ -131,22 +133,22 @@ async def _command(action: str, session: Session, hmi: Hmi, audit: Audit, api: U
     return JSONResponse(payload, status_code=status)
 
 
-@router.post("/api/plc/run", responses=passed("POST /api/plc/run", 401, 403))
+@router.post("/api/plc/run", responses=_passed("POST /api/plc/run", 401, 403))
 async def plc_run(session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api) -> JSONResponse:
     return await _command("run", session, hmi, audit, api)
 
 
-@router.post("/api/plc/stop", responses=passed("POST /api/plc/stop", 401, 403))
+@router.post("/api/plc/stop", responses=_passed("POST /api/plc/stop", 401, 403))
 async def plc_stop(session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api) -> JSONResponse:
     return await _command("stop", session, hmi, audit, api)
 
 
-@router.post("/api/plc/restart", responses=passed("POST /api/plc/restart", 401, 403))
+@router.post("/api/plc/restart", responses=_passed("POST /api/plc/restart", 401, 403))
 async def plc_restart(session: Engineer, hmi: HmiDep, audit: AuditDep, api: Api) -> JSONResponse:
     return await _command("restart", session, hmi, audit, api)
 
 
-@router.get("/api/plc/forced", responses=passed("GET /api/forced", 401))
+@router.get("/api/plc/forced", responses=_passed("GET /api/forced", 401))
 async def plc_forced(_: Viewer, api: Api) -> JSONResponse:
     return await api.proxy("GET", "/api/forced")
 
@@ -158,7 +160,7 @@ async def _forced_value(path: str, api: Upstream) -> Any:
     return next((f.get("value") for f in payload if str(f.get("path", "")).upper() == path.upper()), None)
 
 
-@router.put("/api/plc/forced/{path}", responses=passed("PUT /api/forced/{path}", 400, 401, 403, 422))
+@router.put("/api/plc/forced/{path}", responses=_passed("PUT /api/forced/{path}", 400, 401, 403, 422))
 async def plc_force(path: str, body: ValueIn, session: Engineer, audit: AuditDep, api: Api) -> JSONResponse:
     old = await _forced_value(path, api)
     status, payload = await api.call("PUT", forced_route(path), {"value": body.value})
@@ -167,7 +169,7 @@ async def plc_force(path: str, body: ValueIn, session: Engineer, audit: AuditDep
     return JSONResponse(payload, status_code=status)
 
 
-@router.delete("/api/plc/forced/{path}", responses=passed("DELETE /api/forced/{path}", 400, 401, 403, 422))
+@router.delete("/api/plc/forced/{path}", responses=_passed("DELETE /api/forced/{path}", 400, 401, 403, 422))
 async def plc_unforce(path: str, session: Engineer, audit: AuditDep, api: Api) -> JSONResponse:
     old = await _forced_value(path, api)
     status, payload = await api.call("DELETE", forced_route(path))
