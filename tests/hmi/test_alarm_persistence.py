@@ -97,6 +97,7 @@ def test_a_restarted_hmi_keeps_alarm_states_and_sessions(tmp_path: Path, plc) ->
     """Through the real app twice on the same data directory, the cookie carried over."""
     hmi = make_hmi(tmp_path, plc)
     with TestClient(create_app(hmi)) as c:
+        wait_for(lambda: hmi.db.get("ALARM") is not None)  # the tag list comes from the runtime at start
         engineer = login(c, "erik")
         assert c.put("/api/tags/ALARM", json={"value": True}, headers=engineer).status_code == 200
         assert c.put("/api/tags/LEVEL", json={"value": 8.5}, headers=engineer).status_code == 200
