@@ -134,6 +134,7 @@ def serve(args: argparse.Namespace, config, plc: Endpoint, plant: Endpoint | Non
     import uvicorn
 
     from hmi_web.app import create_app
+    from hmi_web.idle import IdleLimitedH11
     from hmi_web.service import Hmi, Settings
 
     settings = Settings(plc, args.api or None, plant, args.tags, config, data, args.api_token_file)
@@ -151,6 +152,7 @@ def serve(args: argparse.Namespace, config, plc: Endpoint, plant: Endpoint | Non
             log_level="warning",
             limit_concurrency=config.max_connections,
             timeout_keep_alive=config.keep_alive_s,
+            http=IdleLimitedH11,
         )
     except SystemExit:
         print(f"plclab hmi: cannot listen on {args.host}:{args.port}", file=sys.stderr)

@@ -94,6 +94,13 @@ def test_connection_limit_and_idle_timeout_come_from_the_configuration(tmp_path)
             assert http_get(idle).startswith(b"HTTP/1.1 401")
             idle.settimeout(4)  # the default keep-alive (5 s) would still hold it
             assert idle.recv(4096) == b""  # closed by the HMI after keep_alive_s
+        with socket.create_connection(("127.0.0.1", port)) as silent:  # connects and sends nothing
+            silent.settimeout(4)
+            assert silent.recv(4096) == b""
+        with socket.create_connection(("127.0.0.1", port)) as slow:  # its headers never complete
+            slow.sendall(b"GET /auth/me HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+            slow.settimeout(4)
+            assert slow.recv(4096) == b""
 
         held = [socket.create_connection(("127.0.0.1", port)) for _ in range(2)]
         try:
