@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from pymodbus.client import ModbusTcpClient
 
-from tests.browser.conftest import Bench, shot
+from tests.browser.conftest import PASSWORD, Bench, shot
 
 LIVE_S = 8.0  # the longest a test waits for the plant to do something
 KINDS = {
@@ -105,6 +105,14 @@ def test_login_refuses_a_wrong_password(bench: Bench, browser) -> None:
         assert page.inner_text("#login-msg") == "wrong user name or password"
         assert page.is_hidden("#app")
         shot(page, "login")
+        # the next try from this address waits (docs/hmi.md, Log-in throttling), the right password too
+        page.fill("#login-pass", PASSWORD)
+        page.click("#login-form button[type=submit]")
+        page.wait_for_function("document.querySelector('#login-msg').textContent.includes('wait')")
+        assert "too many failed log-ins" in page.inner_text("#login-msg")
+        time.sleep(1.2)  # [login] failure_delay_s = 1 after one failure
+        page.click("#login-form button[type=submit]")
+        page.wait_for_selector("#app:not([hidden])")  # and a success clears the count for the next tests
     finally:
         context.close()
 
