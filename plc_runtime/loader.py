@@ -23,7 +23,7 @@ from plc_runtime.lang.diagnostics import CompileError, Diagnostic, Span
 from plc_runtime.lang.lexer import parse_duration
 from plc_runtime.lang.library import ScanClock
 from plc_runtime.lang.model import Location, PouInfo, TaskInfo, Var
-from plc_runtime.lang.runtime import PlcFault
+from plc_runtime.lang.rtlib import PlcFault
 from plc_runtime.lang.types import (
     DATES,
     ArrayT,

@@ -42,7 +42,7 @@ from plc_runtime.engine.watchdog import ScanWatchdog
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, format_diagnostic
 from plc_runtime.lang.library import ScanClock
 from plc_runtime.lang.model import Location
-from plc_runtime.lang.runtime import PlcFault
+from plc_runtime.lang.rtlib import PlcFault
 from plc_runtime.lang.types import ArrayT, FbT, StructT
 from plc_runtime.loader import (
     Application,

@@ -19,7 +19,7 @@ from plc_runtime.lang.codegen import class_name, function_name, generate, librar
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, Diagnostics, Span
 from plc_runtime.lang.model import Project
 from plc_runtime.lang.parser import parse
-from plc_runtime.lang.runtime import NAMESPACE, Watchdog
+from plc_runtime.lang.rtlib import NAMESPACE, Watchdog
 
 FrontEnd = Callable[[str, str, Diagnostics], ast.Unit]
 # Source parsers by file suffix (ladder text, PLCopen XML); a file with an unknown suffix is read as

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from plc_runtime.lang.runtime import PlcFault
+from plc_runtime.lang.rtlib import PlcFault
 
 from .conftest import instance, program, run
 

@@ -6,7 +6,7 @@ import threading
 
 import pytest
 
-from plc_runtime.lang.runtime import PlcFault
+from plc_runtime.lang.rtlib import PlcFault
 
 from .conftest import instance, program
 

@@ -1,4 +1,4 @@
-"""What generated code calls at run time: the one fault type, the watchdog and a few helpers.
+"""The run-time library of generated code: the one fault type, the watchdog and a few helpers.
 
 Helpers exist only where an inline expression cannot do the job (a value used twice, a check that
 must raise with the POU and line). Everything here is bound into the generated module's namespace.
