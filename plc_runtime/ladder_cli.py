@@ -10,11 +10,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from plc_runtime.ladder_render import render
 from plc_runtime.lang import ast, ladder, plcopen, st_text
 from plc_runtime.lang.compiler import analyse
 from plc_runtime.lang.diagnostics import CompileError, Diagnostics, format_diagnostics
 from plc_runtime.loader import default_library, read_sources
+from plc_runtime.views.render import render
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -114,7 +114,7 @@ def generate(project: Project) -> tuple[str, list[tuple[int, Span]]]:
 
 def expression(project: Project, pou: PouInfo, expr: ast.Expr) -> str:
     """The Python source of one checked expression of `pou`, reading its variables on `self`:
-    for a view that evaluates operands between scans (ladder_flow) with the scan's own semantics."""
+    for a view that evaluates operands between scans (views.flow) with the scan's own semantics."""
     gen = _Generator(project)
     gen.pou = pou
     return gen.value(expr)

@@ -46,8 +46,6 @@ from plc_runtime.engine.deploys import file_name
 from plc_runtime.engine.hooks import STATUS
 from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
 from plc_runtime.engine.stats import TaskStats
-from plc_runtime.ladder_flow import Flow, LadderProgram, LadderViews, NotLadder, program_objects
-from plc_runtime.ladder_render import render
 from plc_runtime.lang import ladder
 from plc_runtime.lang.diagnostics import Diagnostic, format_diagnostic
 from plc_runtime.loader import UnknownVariable, VarEntry, default_library
@@ -56,6 +54,8 @@ from plc_runtime.server import api_models as m
 from plc_runtime.server.limits import BodyLimit
 from plc_runtime.server.tagmap import TagMapError, TagSettings, tag_map, to_json
 from plc_runtime.statedir import API_TOKEN, open_state, write_private
+from plc_runtime.views.flow import Flow, LadderProgram, LadderViews, NotLadder, program_objects
+from plc_runtime.views.render import render
 
 TOKEN_ENV = "PLCLAB_API_TOKEN"  # when set, the token instead of the state directory's one
 MAX_HEADERS = 16 * 1024  # bytes of a request's line and headers

@@ -1,4 +1,4 @@
-"""The live power flow of ladder_flow: evaluated from an instance's values after a scan, checked
+"""The live power flow of views.flow: evaluated from an instance's values after a scan, checked
 against truth tables written out here and against what the scanned program wrote to its coils."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from plc_runtime.ladder_flow import NotLadder, compile_ladder, program_objects
-from plc_runtime.ladder_render import render
 from plc_runtime.loader import Instance, load_sources
 from plc_runtime.stdlib import LIBRARY
+from plc_runtime.views.flow import NotLadder, compile_ladder, program_objects
+from plc_runtime.views.render import render
 from tests.ladder.conftest import DECLS, pou
 
 PROGRAMS = Path(__file__).resolve().parents[2] / "ladder_programs"

@@ -6,9 +6,9 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from plc_runtime.cli import main
-from plc_runtime.ladder_render import CELL_H, CELL_W, render
 from plc_runtime.lang import ladder
 from plc_runtime.lang.diagnostics import Diagnostics
+from plc_runtime.views.render import CELL_H, CELL_W, render
 
 PROGRAMS = Path(__file__).resolve().parents[2] / "ladder_programs"
 SVG = "{http://www.w3.org/2000/svg}"

@@ -2,7 +2,7 @@
 
 A view only: the layout is a grid where a contact or coil takes one cell, a box two, a branch
 stacks its paths; each rung is drawn between the power rails with its comment above it. Given the
-live power state of the elements (`ladder_flow`), the wires that carry power, the closed contacts,
+live power state of the elements (`views.flow`), the wires that carry power, the closed contacts,
 the coils power reaches and the boxes whose output is on get the class `energised`, and what the
 view could not evaluate the class `unknown`; every element is a `<g data-key=...>` with its
 read-out as a tooltip.

@@ -20,7 +20,6 @@ from dataclasses import dataclass, fields
 from pathlib import PurePath
 from typing import Any
 
-from plc_runtime.ladder_render import Power, child_key
 from plc_runtime.lang import ast, codegen, ladder
 from plc_runtime.lang.checker import ERROR, check
 from plc_runtime.lang.compiler import FRONT_ENDS, Compiled
@@ -30,6 +29,7 @@ from plc_runtime.lang.parser import parse
 from plc_runtime.lang.types import DATES, EnumT, Type, base_of, is_kind
 from plc_runtime.lang.values import format_date, format_time
 from plc_runtime.loader import Instance, to_python
+from plc_runtime.views.render import Power, child_key
 
 COMPARE: dict[str, Callable[[Any, Any], bool]] = {
     "EQU": operator.eq,
