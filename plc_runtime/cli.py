@@ -12,7 +12,8 @@ from collections.abc import Sequence
 
 from hmi_web import cli as hmi_cli
 from plant_sim import cli as plant_cli
-from plc_runtime import __version__, demo, ladder_cli, program_cli, runtime_cli, tags_cli
+from plc_runtime import __version__
+from plc_runtime.commands import check_exec, demo, ladder, runtime_sim, tags
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,11 +26,11 @@ def build_parser() -> argparse.ArgumentParser:
     for register in (
         demo.register,
         hmi_cli.register,
-        ladder_cli.register,
+        ladder.register,
         plant_cli.register,
-        program_cli.register,
-        runtime_cli.register,
-        tags_cli.register,
+        check_exec.register,
+        runtime_sim.register,
+        tags.register,
     ):
         register(subparsers)
     return parser

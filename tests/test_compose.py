@@ -8,7 +8,7 @@ from urllib.parse import urlsplit
 import yaml
 
 from plc_runtime.cli import build_parser
-from plc_runtime.demo import SERVICES, services
+from plc_runtime.commands.demo import SERVICES, services
 from plc_runtime.project import load_project
 from plc_runtime.statedir import API_TOKEN
 from tests.conftest import REPO

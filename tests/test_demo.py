@@ -15,7 +15,7 @@ from pathlib import Path
 import httpx
 from pymodbus.client import ModbusTcpClient
 
-from plc_runtime.demo import API_PORT, HMI_PORT, HOST, PLANT_PORT, SERVICES, TAG_SERVER_PORT
+from plc_runtime.commands.demo import API_PORT, HMI_PORT, HOST, PLANT_PORT, SERVICES, TAG_SERVER_PORT
 from tests.conftest import REPO
 
 

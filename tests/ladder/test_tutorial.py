@@ -9,7 +9,7 @@ prints after the edit the section describes.
 
 Substitutions, and why:
 - `make demo PROJECT=X` starts the three services `plclab demo --project X` starts
-  (plc_runtime.demo.services(X), the same arguments), but on free ports instead of 5020, 5502,
+  (plc_runtime.commands.demo.services(X), the same arguments), but on free ports instead of 5020, 5502,
   8000 and 8080: this machine runs other benches and tests at the same time, and a fixed port
   already taken would make the test talk to someone else's HMI. The project file in the copy gets
   the same ports, and the tutorial's `curl http://127.0.0.1:8000/...` commands run as written with
@@ -45,7 +45,7 @@ import httpx
 import pytest
 
 from plc_runtime.cli import build_parser
-from plc_runtime.demo import (
+from plc_runtime.commands.demo import (
     API_PORT,
     DEFAULT_PROJECT,
     HMI_PORT,
