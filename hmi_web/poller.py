@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pymodbus.client import AsyncModbusTcpClient
 from pymodbus.exceptions import ModbusException
 
-from hmi_web.tagdb import Block, Tag, TagDB
+from hmi_web.tagdb import ReadBlock, Tag, TagDB
 
 log = logging.getLogger("hmi_web.poller")
 BACKOFF_MIN_S = 0.1
@@ -135,7 +135,7 @@ class DevicePoller:
                 delay = 0
             await asyncio.sleep(delay)
 
-    async def _read(self, block: Block) -> Sequence[int] | Sequence[bool]:
+    async def _read(self, block: ReadBlock) -> Sequence[int] | Sequence[bool]:
         method = {
             "coil": self.client.read_coils,
             "discrete_input": self.client.read_discrete_inputs,

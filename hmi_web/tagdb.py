@@ -184,7 +184,7 @@ def _int_range(kind: str) -> tuple[int, int]:
 
 
 @dataclass
-class Block:
+class ReadBlock:
     """One read request: contiguous addresses of one table and the tags inside them."""
 
     table: str
@@ -199,15 +199,15 @@ class Block:
             yield tag, tag.scaled(tag.defn.decode(words[offset : offset + tag.defn.registers]))
 
 
-def make_blocks(tags: Sequence[Tag], max_gap: int) -> list[Block]:
+def make_blocks(tags: Sequence[Tag], max_gap: int) -> list[ReadBlock]:
     """Group tags into as few reads as the protocol limits allow, reading through gaps of up to max_gap."""
-    blocks: list[Block] = []
+    blocks: list[ReadBlock] = []
     by_table: dict[str, list[Tag]] = {}
     for tag in tags:
         by_table.setdefault(tag.defn.table, []).append(tag)
     for table, members in by_table.items():
         limit = MAX_BITS if table in BIT_TABLES else MAX_REGISTERS
-        current: Block | None = None
+        current: ReadBlock | None = None
         for tag in sorted(members, key=lambda t: t.defn.address):
             end = tag.defn.address + tag.defn.registers
             if (
@@ -218,7 +218,7 @@ def make_blocks(tags: Sequence[Tag], max_gap: int) -> list[Block]:
                 current.count = max(current.count, end - current.start)
                 current.tags.append(tag)
             else:
-                current = Block(table, tag.defn.address, tag.defn.registers, [tag])
+                current = ReadBlock(table, tag.defn.address, tag.defn.registers, [tag])
                 blocks.append(current)
     return blocks
 
@@ -331,7 +331,7 @@ class TagDB:
 
     def __init__(self) -> None:
         self.tags: dict[str, Tag] = {}
-        self.blocks: dict[str, list[Block]] = {}
+        self.blocks: dict[str, list[ReadBlock]] = {}
 
     def set_device(
         self, device: str, defs: Sequence[TagDef], display: dict[str, Display], max_gap: int
@@ -353,7 +353,7 @@ class TagDB:
     def get(self, name: str) -> Tag | None:
         return self.tags.get(name.upper())
 
-    def update(self, block: Block, words: Sequence[int] | Sequence[bool], now_ms: int) -> list[Tag]:
+    def update(self, block: ReadBlock, words: Sequence[int] | Sequence[bool], now_ms: int) -> list[Tag]:
         """A successful read of a block: the tags whose value or quality changed."""
         block.last_ok_ms = now_ms
         changed = []

@@ -11,7 +11,7 @@ from plc_runtime.engine.hooks import Driver, Publisher
 
 _LAZY = {
     "DeployReport": "runtime", "Fault": "runtime", "Runtime": "runtime", "RuntimeStateError": "runtime",
-    "RuntimeView": "runtime", "State": "runtime", "TaskStats": "stats", "CompileBusy": "compiling",
+    "PublishView": "runtime", "State": "runtime", "TaskStats": "stats", "CompileBusy": "compiling",
 }  # fmt: skip
 
 __all__ = ["Driver", "Publisher", *_LAZY]

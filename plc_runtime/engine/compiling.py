@@ -40,7 +40,7 @@ from typing import Any
 
 from plc_runtime.lang.compiler import Compiled, load
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic
-from plc_runtime.lang.model import Project
+from plc_runtime.lang.model import CheckedProject
 from plc_runtime.loader import Application, UnknownVariable, default_library, load_sources
 
 COMPILE_CPU_S = 30  # processor time; a 1 MB program (the API's default body limit) needs about 3 s
@@ -66,7 +66,7 @@ class Request:
 class Reply:
     diagnostics: bytes  # chunked pickle of the list of diagnostics
     unknown_run: str  # the `run` names nothing: why (UnknownVariable's text), else ""
-    model: bytes = b""  # chunked pickle of the Project without statement bodies
+    model: bytes = b""  # chunked pickle of the CheckedProject without statement bodies
     code: bytes = b""  # the marshalled module code
     python: bytes = b""  # the generated Python, UTF-8
 
@@ -93,7 +93,7 @@ def loads_chunked(data: bytes) -> Any:
     return unpickler.load()
 
 
-def _portable(project: Project) -> tuple[Project, list[Any]]:
+def _portable(project: CheckedProject) -> tuple[CheckedProject, list[Any]]:
     """The model the runtime needs (no statement bodies: only the generated code runs them) and
     its many small objects, the variables, to pickle piece by piece first."""
     pous = {name: replace(pou, body=[]) for name, pou in project.pous.items()}

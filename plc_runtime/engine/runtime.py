@@ -171,7 +171,7 @@ class Runtime:
         self._status_tags = self._build_status_tags()
         self._variables_cache: list[VarEntry] | None = None
         self._last_retain = 0.0
-        self._view = RuntimeView(self)
+        self._view = PublishView(self)
 
     # ---- lifecycle -------------------------------------------------------------------------------
 
@@ -320,7 +320,7 @@ class Runtime:
         self._publishers.append(publisher)
 
     @property
-    def view(self) -> RuntimeView:
+    def view(self) -> PublishView:
         return self._view
 
     @property
@@ -959,7 +959,7 @@ class Runtime:
         return tags
 
 
-class RuntimeView:
+class PublishView:
     """The hooks.RuntimeView a publisher receives: the runtime's fast readers, stats as plain numbers."""
 
     def __init__(self, runtime: Runtime) -> None:

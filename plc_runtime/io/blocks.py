@@ -14,7 +14,7 @@ from plc_runtime.project import REGISTERS_PER, Device, IoMap, ProjectError
 
 
 @dataclass(frozen=True)
-class Block:
+class MappingBlock:
     table: str
     address: int
     count: int  # device units: bits or registers
@@ -62,22 +62,22 @@ class Block:
         self.elements[self.start : self.start + n] = [0] * n
 
 
-def blocks(device: Device, image: ProcessImage) -> tuple[list[Block], list[Block]]:
+def blocks(device: Device, image: ProcessImage) -> tuple[list[MappingBlock], list[MappingBlock]]:
     """(input blocks, output blocks) of a device's mappings."""
-    ins: list[Block] = []
-    outs: list[Block] = []
+    ins: list[MappingBlock] = []
+    outs: list[MappingBlock] = []
     for m in device.mappings:
         (ins if m.plc.area == "I" else outs).append(_block(m, device, image))
     return ins, outs
 
 
-def _block(m: IoMap, device: Device, image: ProcessImage) -> Block:
+def _block(m: IoMap, device: Device, image: ProcessImage) -> MappingBlock:
     words = 0 if m.plc.size == "X" else REGISTERS_PER[m.plc.size]
     table = image.table(m.plc.area, m.plc.size)
     if flat_index(m.plc) + m.count > len(table):
         raise ProjectError(
             f"devices.{device.name}.map: {m.plc} + {m.count} elements runs past the process image"
         )
-    return Block(
+    return MappingBlock(
         m.table, m.address, m.registers, table, flat_index(m.plc), words, device.word_order == "high_first"
     )

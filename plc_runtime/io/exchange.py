@@ -38,7 +38,7 @@ BIT_TABLES = ("coils", "discrete_inputs")
 
 
 @dataclass(frozen=True)
-class Span:
+class TableRange:
     """What the exchange needs of a mapping block: which table, where, how many units."""
 
     table: str
@@ -50,12 +50,12 @@ class Span:
         return self.table in BIT_TABLES
 
 
-def words(spans: list[Span]) -> struct.Struct:
+def words(spans: list[TableRange]) -> struct.Struct:
     """All blocks' units in one run of 16-bit words (a bit takes a word)."""
     return struct.Struct(f"<{sum(s.count for s in spans)}H")
 
 
-def area_sizes(ins: list[Span], outs: list[Span]) -> list[int]:
+def area_sizes(ins: list[TableRange], outs: list[TableRange]) -> list[int]:
     """The shared memory's areas: outputs, inputs (with their stamp), status, guard (the runtime's)."""
     return [words(outs).size, STAMP.size + words(ins).size, STATUS.size, GUARD.size + words(outs).size]
 
@@ -63,8 +63,8 @@ def area_sizes(ins: list[Span], outs: list[Span]) -> list[int]:
 @dataclass(frozen=True)
 class ExchangeConfig:
     device: Device
-    ins: list[Span]
-    outs: list[Span]
+    ins: list[TableRange]
+    outs: list[TableRange]
     segment: int  # file descriptor of the shared memory, inherited
     priority: int = 0  # SCHED_FIFO priority of the exchange (0: the runtime's nice value)
 
@@ -186,7 +186,7 @@ class Exchange:
                 got.extend(response.registers)
         self.inputs.write(STAMP.pack(time.monotonic()) + self.in_words.pack(*got))
 
-    def _check(self, response, span: Span):
+    def _check(self, response, span: TableRange):
         if response.isError():
             raise ConnectionError(
                 f"{span.table} {span.address}: Modbus exception {getattr(response, 'exception_code', '?')}"

@@ -20,7 +20,7 @@ import time
 
 from plc_runtime.engine.image import ProcessImage
 from plc_runtime.io.blocks import blocks
-from plc_runtime.io.exchange import GUARD, STAMP, STATUS, ExchangeConfig, Span, area_sizes, words
+from plc_runtime.io.exchange import GUARD, STAMP, STATUS, ExchangeConfig, TableRange, area_sizes, words
 from plc_runtime.io.shared import Helper, Segment, start_helper
 from plc_runtime.project import Device
 
@@ -33,8 +33,8 @@ class ModbusTcpDriver:
         self.device = device
         self.priority = priority
         self._ins, self._outs = blocks(device, image)
-        self._in_spans = [Span(b.table, b.address, b.count) for b in self._ins]
-        self._out_spans = [Span(b.table, b.address, b.count) for b in self._outs]
+        self._in_spans = [TableRange(b.table, b.address, b.count) for b in self._ins]
+        self._out_spans = [TableRange(b.table, b.address, b.count) for b in self._outs]
         self._in_words, self._out_words = words(self._in_spans), words(self._out_spans)
         self._stale_s = device.timeout_s + device.poll_ms / 1000  # inputs older than this count as lost
         self._segment: Segment | None = None

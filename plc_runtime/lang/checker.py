@@ -1,7 +1,7 @@
 """Semantic check: names, types, assignability, call parameters. Collects every error it finds.
 
 The checker annotates the tree in place (`ty` on expressions, `ref` on names and calls) and builds
-the `Project` model; code generation runs only when it reported nothing. A failed sub-expression
+the `CheckedProject` model; code generation runs only when it reported nothing. A failed sub-expression
 gets the ERROR type, which is compatible with everything, so one mistake gives one message.
 """
 
@@ -15,11 +15,11 @@ from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.functions import StdFunc, lookup, real_result
 from plc_runtime.lang.model import (
     SIZE_BITS,
+    CheckedProject,
     ConfigInfo,
     Location,
     PouInfo,
     ProgramInstanceInfo,
-    Project,
     TaskInfo,
     Var,
 )
@@ -55,7 +55,7 @@ def _typename(t: Type) -> str:
     return "an integer literal" if t is ANY_INT else "a real literal" if t is ANY_REAL else str(t)
 
 
-def check(units: list[ast.Unit], library: Mapping[str, type], diags: Diagnostics) -> Project:
+def check(units: list[ast.Unit], library: Mapping[str, type], diags: Diagnostics) -> CheckedProject:
     """Check all units together (a project may span files) and return the model."""
     return _Checker(units, library, diags).run()
 
@@ -64,7 +64,7 @@ class _Checker:
     def __init__(self, units: list[ast.Unit], library: Mapping[str, type], diags: Diagnostics) -> None:
         self.units = units
         self.diags = diags
-        self.project = Project()
+        self.project = CheckedProject()
         self.library = {name.upper(): cls for name, cls in library.items()}
         self.type_decls: dict[str, ast.TypeDecl] = {}
         self.resolving: set[str] = set()
@@ -80,7 +80,7 @@ class _Checker:
 
     # ---- driver -------------------------------------------------------------------------------
 
-    def run(self) -> Project:
+    def run(self) -> CheckedProject:
         for unit in self.units:
             self.limit_nesting(unit)
         for unit in self.units:

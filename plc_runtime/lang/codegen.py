@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from plc_runtime.lang import ast
 from plc_runtime.lang.diagnostics import Span
 from plc_runtime.lang.functions import coerce, is_simple, wrap
-from plc_runtime.lang.model import PouInfo, Project, Var
+from plc_runtime.lang.model import CheckedProject, PouInfo, Var
 from plc_runtime.lang.types import (
     ANY_INT,
     ANY_REAL,
@@ -103,7 +103,7 @@ class _Emitter:
         self.depth -= 1
 
 
-def generate(project: Project) -> tuple[str, list[tuple[int, Span]]]:
+def generate(project: CheckedProject) -> tuple[str, list[tuple[int, Span]]]:
     """The Python source of a whole project, and where each statement's code begins in it (line,
     statement), so that an error of Python's compile() can be told at the statement; the code runs
     in a namespace holding `runtime.NAMESPACE`, the watchdog as `_wd` and each library block as
@@ -112,7 +112,7 @@ def generate(project: Project) -> tuple[str, list[tuple[int, Span]]]:
     return gen.module(), gen.starts
 
 
-def expression(project: Project, pou: PouInfo, expr: ast.Expr) -> str:
+def expression(project: CheckedProject, pou: PouInfo, expr: ast.Expr) -> str:
     """The Python source of one checked expression of `pou`, reading its variables on `self`:
     for a view that evaluates operands between scans (views.flow) with the scan's own semantics."""
     gen = _Generator(project)
@@ -121,7 +121,7 @@ def expression(project: Project, pou: PouInfo, expr: ast.Expr) -> str:
 
 
 class _Generator:
-    def __init__(self, project: Project) -> None:
+    def __init__(self, project: CheckedProject) -> None:
         self.project = project
         self.out = _Emitter()
         self.structs: dict[int, tuple[str, StructT]] = {}

@@ -17,7 +17,7 @@ from plc_runtime.lang import ast, ladder, plcopen
 from plc_runtime.lang.checker import check
 from plc_runtime.lang.codegen import class_name, function_name, generate, library_name
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, Diagnostics, Span
-from plc_runtime.lang.model import Project
+from plc_runtime.lang.model import CheckedProject
 from plc_runtime.lang.parser import parse
 from plc_runtime.lang.rtlib import NAMESPACE, Watchdog
 
@@ -31,7 +31,7 @@ FRONT_ENDS: dict[str, FrontEnd] = {".st": parse, ".ld": ladder.parse, ".xml": pl
 class Compiled:
     """A compiled project: the checked model, the generated Python, its code and live namespace."""
 
-    project: Project
+    project: CheckedProject
     python: str
     namespace: dict
     watchdog: Watchdog
@@ -48,7 +48,7 @@ class Compiled:
 
 def analyse(
     sources: Mapping[str, str], library: Mapping[str, type]
-) -> tuple[list[ast.Unit], Project, Diagnostics]:
+) -> tuple[list[ast.Unit], CheckedProject, Diagnostics]:
     """Parse and check; the diagnostics are empty when the project can be compiled."""
     diags = Diagnostics()
     units = []
@@ -68,7 +68,7 @@ def analyse(
         diags.error(
             Span(first, 1, 1), f"internal compiler error while checking ({type(exc).__name__}: {exc})"
         )
-        project = Project()
+        project = CheckedProject()
     return units, project, diags
 
 
@@ -104,7 +104,7 @@ def build(sources: Mapping[str, str], library: Mapping[str, type]) -> Compiled:
 
 
 def load(
-    project: Project, python: str, code: CodeType, sources: dict[str, str], library: Mapping[str, type]
+    project: CheckedProject, python: str, code: CodeType, sources: dict[str, str], library: Mapping[str, type]
 ) -> Compiled:
     """Run the module body of a compiled project (`build`'s last step, or a compile done elsewhere:
     plc_runtime.engine.compiling); raises CompileError if it fails."""
@@ -118,7 +118,7 @@ def load(
     return Compiled(project, python, namespace, watchdog, sources, code)
 
 
-def _internal(project: Project, sources: Mapping[str, str], exc: Exception) -> CompileError:
+def _internal(project: CheckedProject, sources: Mapping[str, str], exc: Exception) -> CompileError:
     first = next(iter(project.pous.values()), None)
     span = first.span if first else Span(next(iter(sources), "<input>"), 1, 1)
     diag = Diagnostic.at(span, f"internal compiler error while generating code ({type(exc).__name__}: {exc})")

@@ -106,7 +106,7 @@ class ConfigInfo:
 
 
 @dataclass
-class Project:
+class CheckedProject:
     """A checked set of source files."""
 
     pous: dict[str, PouInfo] = field(default_factory=dict)

@@ -24,7 +24,7 @@ from plc_runtime.lang import ast, codegen, ladder
 from plc_runtime.lang.checker import ERROR, check
 from plc_runtime.lang.compiler import FRONT_ENDS, Compiled
 from plc_runtime.lang.diagnostics import Diagnostics
-from plc_runtime.lang.model import PouInfo, Project, Var
+from plc_runtime.lang.model import CheckedProject, PouInfo, Var
 from plc_runtime.lang.parser import parse
 from plc_runtime.lang.types import DATES, EnumT, Type, base_of, is_kind
 from plc_runtime.lang.values import format_date, format_time
@@ -286,7 +286,7 @@ def _move(expr: ast.Expr) -> ast.CallStmt:
     return ast.CallStmt(span, ast.Call(span, ast.Name(span, "MOVE"), [ast.Arg(None, expr, False, span)]))
 
 
-def _compile(text: str, expr: ast.Expr, project: Project, info: PouInfo, namespace: dict) -> Operand:
+def _compile(text: str, expr: ast.Expr, project: CheckedProject, info: PouInfo, namespace: dict) -> Operand:
     if expr.ty is None or expr.ty is ERROR:
         return Operand(text, expr.ty, None, f"{text} cannot be shown (the view could not type it)")
     temps = _temps(expr)

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from plc_runtime.io.exchange import ExchangeConfig, Span, area_sizes
+from plc_runtime.io.exchange import ExchangeConfig, TableRange, area_sizes
 from plc_runtime.io.shared import SEQ, Area, Helper, Segment
 from plc_runtime.project import Device
 from tests.conftest import REPO
@@ -47,7 +47,7 @@ def test_an_area_span_keeps_the_next_sequence_number_aligned():
 
 def test_ringing_a_helper_that_does_not_read_never_blocks_the_caller():
     device = Device("dev", "modbus_tcp", "127.0.0.1", 1, timeout_s=0.2)
-    ins, outs = [Span("input_registers", 0, 2)], [Span("holding_registers", 0, 1)]
+    ins, outs = [TableRange("input_registers", 0, 2)], [TableRange("holding_registers", 0, 1)]
     segment = Segment(area_sizes(ins, outs))
     helper = Helper("plc_runtime.io.exchange", ExchangeConfig(device, ins, outs, segment.fd), "dev", segment)
     try:
