@@ -56,9 +56,9 @@ class IoMap:
 @dataclass(frozen=True)
 class Device:
     name: str
-    kind: str  # "modbus_tcp"
-    host: str
-    port: int
+    kind: str = "modbus_tcp"
+    host: str = "127.0.0.1"
+    port: int = 502
     unit_id: int = 1
     timeout_s: float = 0.5
     poll_ms: float = 0.0  # 0: every scan of the I/O task
@@ -161,7 +161,11 @@ def load_project(path: str | Path) -> Project:
 
 
 class _Reader:
-    """Checks one file's tables key by key; `where` is the dotted key being read."""
+    """Checks one file's tables key by key; `where` is the dotted key being read.
+
+    A key left out takes the dataclass's own default (`Project.task_interval_ms`, `Retain.period_s`,
+    ...), so each default is written once, in the dataclass.
+    """
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -220,7 +224,7 @@ class _Reader:
         task = self.table(
             top.get("task", {}), "task", ("interval_ms", "watchdog_factor", "realtime_priority")
         )
-        priority = self.get(task, "realtime_priority", "task", int, 50)
+        priority = self.get(task, "realtime_priority", "task", int, Project.realtime_priority)
         if not 0 <= priority <= 99:
             raise self.fail("task.realtime_priority", f"is 0 (normal scheduling) or 1..99, got {priority}")
         tasks = {}
@@ -242,17 +246,17 @@ class _Reader:
             name=self.get(top, "name", "", str, self.path.stem),
             programs=tuple(self.base / p for p in programs),
             run=self.get(top, "run", "", str),
-            task_interval_ms=self.positive(task, "interval_ms", "task", 10.0),
-            watchdog_factor=self.positive(task, "watchdog_factor", "task", 10.0),
+            task_interval_ms=self.positive(task, "interval_ms", "task", Project.task_interval_ms),
+            watchdog_factor=self.positive(task, "watchdog_factor", "task", Project.watchdog_factor),
             realtime_priority=priority,
             io_task=(self.get(top, "io_task", "", str) or "").upper() or None,
             tasks=tasks,
             retain=self.retain(top.get("retain", {})),
             safe_outputs=self.safe_outputs(top.get("safe_outputs", {})),
             devices=devices,
-            tags=self.endpoint(top.get("tags", {}), "tags", 5502, word_order=True),
+            tags=self.endpoint(top.get("tags", {}), "tags", Project.tags, word_order=True),
             api=self.api(top.get("api", {})),
-            watch=self.get(top, "watch", "", bool, True),
+            watch=self.get(top, "watch", "", bool, Project.watch),
             sim=self.sim(top.get("sim", {}), names),
             state_dir=self.base / state if (state := self.get(top, "state_dir", "", str)) else None,
         )
@@ -261,7 +265,8 @@ class _Reader:
     def retain(self, data: Any) -> Retain:
         data = self.table(data, "retain", ("file", "period_s"))
         file = self.get(data, "file", "retain", str)
-        return Retain(self.base / file if file else None, self.positive(data, "period_s", "retain", 5.0))
+        period = self.positive(data, "period_s", "retain", Retain.period_s)
+        return Retain(self.base / file if file else None, period)
 
     def safe_outputs(self, data: Any) -> dict[str, bool | int | float]:
         data = self.table(data, "safe_outputs", tuple(data) if isinstance(data, dict) else ())
@@ -276,34 +281,35 @@ class _Reader:
             out[str(loc)] = value
         return out
 
-    def endpoint(self, data: Any, where: str, port: int, word_order: bool = False) -> Endpoint:
+    def endpoint(self, data: Any, where: str, default: Endpoint, word_order: bool = False) -> Endpoint:
         """[tags] (word_order=True: also word_order, publish_ms, writable, max_connections,
-        idle_timeout_s), or [api]'s host and port."""
+        idle_timeout_s), or [api]'s host and port; a key left out keeps `default`'s value."""
         keys = ("host", "port")
         if word_order:
             keys += ("word_order", "publish_ms", "writable", "max_connections", "idle_timeout_s")
         data = self.table(data, where, keys)
-        order = self.get(data, "word_order", where, str, "high_first")
+        order = self.get(data, "word_order", where, str, default.word_order)
         if order not in WORD_ORDERS:
             raise self.fail(f"{where}.word_order", f"is one of {', '.join(WORD_ORDERS)}, got {order!r}")
-        publish = self.get(data, "publish_ms", where, (int, float), 10.0)
+        publish = self.get(data, "publish_ms", where, (int, float), default.publish_ms)
         if not 0 <= publish <= 1000:
             raise self.fail(
                 f"{where}.publish_ms", f"is 0 (every scan) or a period up to 1000 ms, got {publish}"
             )
-        connections = self.get(data, "max_connections", where, int, 16)
+        connections = self.get(data, "max_connections", where, int, default.max_connections)
         if not 1 <= connections <= 1024:
             raise self.fail(f"{where}.max_connections", f"is 1..1024 clients at a time, got {connections}")
-        idle = self.get(data, "idle_timeout_s", where, (int, float), 60.0)
+        idle = self.get(data, "idle_timeout_s", where, (int, float), default.idle_timeout_s)
         if not 0 <= idle <= 86400:
             raise self.fail(
                 f"{where}.idle_timeout_s", f"is 0 (never) or a time up to 86400 s (a day), got {idle}"
             )
-        return Endpoint(
-            self.get(data, "host", where, str, "127.0.0.1"),
-            self.port(data, "port", where, port),
-            order,
-            publish,
+        return dataclasses.replace(
+            default,
+            host=self.get(data, "host", where, str, default.host),
+            port=self.port(data, "port", where, default.port),
+            word_order=order,
+            publish_ms=publish,
             max_connections=connections,
             idle_timeout_s=idle,
             writable=self.names(data, "writable", where, _WRITABLE, _WRITABLE_IS),
@@ -313,18 +319,18 @@ class _Reader:
         """[api]: host, port, max_body_kb (1..1048576), hosts, and its own connection limits."""
         keys = ("host", "port", "max_body_kb", "hosts", "max_connections", "idle_timeout_s")
         data = self.table(data, "api", keys)
-        limit = self.get(data, "max_body_kb", "api", int, 1024)
+        limit = self.get(data, "max_body_kb", "api", int, Project.api.max_body_kb)
         if not 1 <= limit <= 1 << 20:
             raise self.fail("api.max_body_kb", f"is a size in KB from 1 to 1048576, got {limit}")
-        connections = self.get(data, "max_connections", "api", int, API_CONNECTIONS)
+        connections = self.get(data, "max_connections", "api", int, Project.api.max_connections)
         if not 1 <= connections <= 10000:
             raise self.fail("api.max_connections", f"is 1..10000, got {connections}")
         return dataclasses.replace(
-            self.endpoint({k: v for k, v in data.items() if k in ("host", "port")}, "api", 8000),
+            self.endpoint({k: v for k, v in data.items() if k in ("host", "port")}, "api", Project.api),
             max_body_kb=limit,
             hosts=self.names(data, "hosts", "api", _HOST, _HOST_IS),
             max_connections=connections,
-            idle_timeout_s=self.positive(data, "idle_timeout_s", "api", API_IDLE_S),
+            idle_timeout_s=self.positive(data, "idle_timeout_s", "api", Project.api.idle_timeout_s),
         )
 
     def names(self, data: dict, key: str, where: str, shape: re.Pattern, what: str) -> tuple[str, ...]:
@@ -361,16 +367,16 @@ class _Reader:
         if not name or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
             raise self.fail(f"{where}.name", 'name the device with a plain identifier, e.g. name = "plant"')
         where = f"devices.{name}"
-        kind = self.get(data, "kind", where, str, "modbus_tcp")
+        kind = self.get(data, "kind", where, str, Device.kind)
         if kind != "modbus_tcp":
             raise self.fail(f"{where}.kind", f'the only kind is "modbus_tcp", got {kind!r}')
-        unit = self.get(data, "unit_id", where, int, 1)
+        unit = self.get(data, "unit_id", where, int, Device.unit_id)
         if not 0 <= unit <= 255:
             raise self.fail(f"{where}.unit_id", f"a Modbus unit id is 0..255, got {unit}")
-        order = self.get(data, "word_order", where, str, "high_first")
+        order = self.get(data, "word_order", where, str, Device.word_order)
         if order not in WORD_ORDERS:
             raise self.fail(f"{where}.word_order", f"is one of {', '.join(WORD_ORDERS)}, got {order!r}")
-        poll = self.get(data, "poll_ms", where, (int, float), 0.0)
+        poll = self.get(data, "poll_ms", where, (int, float), Device.poll_ms)
         if poll < 0:
             raise self.fail(f"{where}.poll_ms", f"is 0 (every scan) or a period in ms, got {poll}")
         maps = tuple(
@@ -379,10 +385,10 @@ class _Reader:
         return Device(
             name=name,
             kind=kind,
-            host=self.get(data, "host", where, str, "127.0.0.1"),
-            port=self.port(data, "port", where, 502),
+            host=self.get(data, "host", where, str, Device.host),
+            port=self.port(data, "port", where, Device.port),
             unit_id=unit,
-            timeout_s=self.positive(data, "timeout_s", where, 0.5),
+            timeout_s=self.positive(data, "timeout_s", where, Device.timeout_s),
             poll_ms=poll,
             word_order=order,
             mappings=maps,
@@ -440,7 +446,7 @@ class _Reader:
             )
         plant = self.get(data, "plant", "sim", dict, {})
         setpoint = self.get(data, "setpoint", "sim", str)
-        return Sim(self.get(data, "rig", "sim", str, "silva2013"), device, setpoint, plant)
+        return Sim(self.get(data, "rig", "sim", str, Sim.rig), device, setpoint, plant)
 
 
 def _flat(loc: Location) -> int:

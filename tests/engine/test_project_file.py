@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from plc_runtime.lang.model import Location
-from plc_runtime.project import ProjectError, load_project
+from plc_runtime.project import Device, Project, ProjectError, load_project
 from tests.conftest import REPO
 
 from .conftest import write_project
@@ -33,6 +33,15 @@ def test_defaults_and_overrides(tmp_path):
     )  # fmt: skip
     with pytest.raises(ProjectError, match="no device named 'pump'"):
         p.with_device_address("pump", "h", 1)
+
+
+def test_a_key_left_out_takes_the_dataclass_default(tmp_path):
+    """The reader states no default of its own: a file of only the required keys is the dataclasses'
+    defaults, down to each device and endpoint."""
+    path = tmp_path / "minimal.toml"
+    path.write_text('programs = ["program.st"]\n[[devices]]\nname = "plant"\n', encoding="utf-8")
+    expected = Project(path, "minimal", (tmp_path / "program.st",), devices=(Device("plant"),))
+    assert load_project(path) == expected
 
 
 @pytest.mark.parametrize(
