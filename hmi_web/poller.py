@@ -17,7 +17,7 @@ from pymodbus.client import AsyncModbusTcpClient
 from pymodbus.exceptions import ModbusException
 
 from hmi_web.errors import Unreachable
-from hmi_web.tagdb import BIT_TABLES, Block, Tag, TagDB
+from hmi_web.tagdb import BIT_TABLES, ReadBlock, Tag, TagDB
 
 log = logging.getLogger("hmi_web.poller")
 # The client's read of each table (function codes 01, 02, 04, 03), by the tag lists' table names.
@@ -143,7 +143,7 @@ class DevicePoller:
                 delay = 0
             await asyncio.sleep(delay)
 
-    async def _read(self, block: Block) -> Sequence[int] | Sequence[bool]:
+    async def _read(self, block: ReadBlock) -> Sequence[int] | Sequence[bool]:
         method = getattr(self.client, READERS[block.table])
         async with self._lock:
             response = await method(block.start, count=block.count)

@@ -42,7 +42,7 @@ from plc_runtime.engine.watchdog import ScanWatchdog
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, format_diagnostic
 from plc_runtime.lang.library import ScanClock
 from plc_runtime.lang.model import Location
-from plc_runtime.lang.runtime import PlcFault
+from plc_runtime.lang.rtlib import PlcFault
 from plc_runtime.lang.types import ArrayT, FbT, StructT
 from plc_runtime.loader import (
     Application,
@@ -172,7 +172,7 @@ class Runtime:
         self._status_tags = self._build_status_tags()
         self._variables_cache: list[VarEntry] | None = None
         self._last_retain = 0.0
-        self._view = RuntimeView(self)
+        self._view = PublishView(self)
 
     # ---- lifecycle -------------------------------------------------------------------------------
 
@@ -321,7 +321,7 @@ class Runtime:
         self._publishers.append(publisher)
 
     @property
-    def view(self) -> RuntimeView:
+    def view(self) -> PublishView:
         return self._view
 
     @property
@@ -961,7 +961,7 @@ class Runtime:
         return tags
 
 
-class RuntimeView:
+class PublishView:
     """The hooks.RuntimeView a publisher receives: the runtime's fast readers, stats as plain numbers."""
 
     def __init__(self, runtime: Runtime) -> None:

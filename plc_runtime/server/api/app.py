@@ -8,13 +8,13 @@ from fastapi import FastAPI
 
 from plc_runtime import __version__
 from plc_runtime.engine.runtime import Runtime
-from plc_runtime.ladder_flow import LadderViews
 from plc_runtime.loader import default_library
 from plc_runtime.server.api import events, plc, programs, status, tags, variables
 from plc_runtime.server.api.errors import HANDLERS
 from plc_runtime.server.api.guard import Guard, Hosts, token_matches
 from plc_runtime.server.api.program_files import Programs
 from plc_runtime.server.limits import BodyLimit
+from plc_runtime.views.flow import LadderViews
 
 ROUTERS = (status.router, programs.router, plc.router, variables.router, tags.router, events.router)
 

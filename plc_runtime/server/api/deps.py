@@ -10,9 +10,9 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from starlette.requests import HTTPConnection
 
 from plc_runtime.engine.runtime import Runtime
-from plc_runtime.ladder_flow import LadderViews
 from plc_runtime.server.api.guard import TOKEN_ENV, token_matches
 from plc_runtime.server.api.program_files import Programs
+from plc_runtime.views.flow import LadderViews
 
 BEARER = HTTPBearer(auto_error=False, description=f"the runtime's API token ({TOKEN_ENV})")
 

@@ -13,10 +13,10 @@ from pydantic import ValidationError
 
 from plc_runtime.engine.compiling import CompileBusy
 from plc_runtime.engine.runtime import RuntimeStateError
-from plc_runtime.ladder_flow import NotLadder
 from plc_runtime.loader import UnknownVariable
 from plc_runtime.server import api_models as m
 from plc_runtime.server.tagmap import TagMapError
+from plc_runtime.views.flow import NotLadder
 
 NOT_FOUND = {404: {"model": m.Problem}}
 BAD_VALUE = {422: {"model": m.Problem}}

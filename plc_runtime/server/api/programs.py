@@ -7,14 +7,14 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 
 from plc_runtime.engine.runtime import Runtime
-from plc_runtime.ladder_flow import Flow, LadderProgram, NotLadder, program_objects
-from plc_runtime.ladder_render import render
 from plc_runtime.lang import ladder
 from plc_runtime.server import api_models as m
 from plc_runtime.server.api.deps import CHANGES, LaddersDep, ProgramsDep, RuntimeDep
 from plc_runtime.server.api.errors import BAD_VALUE, NOT_FOUND, REFUSED, UNAUTHORIZED, UnknownName
 from plc_runtime.server.api.program_files import Programs
 from plc_runtime.server.api.values import json_value
+from plc_runtime.views.flow import Flow, LadderProgram, NotLadder, program_objects
+from plc_runtime.views.render import render
 
 router = APIRouter(prefix="/api", tags=["programs"])
 

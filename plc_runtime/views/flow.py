@@ -20,16 +20,16 @@ from dataclasses import dataclass, fields
 from pathlib import PurePath
 from typing import Any
 
-from plc_runtime.ladder_render import Power, child_key
 from plc_runtime.lang import ast, codegen, ladder
 from plc_runtime.lang.checker import ERROR, check
 from plc_runtime.lang.compiler import FRONT_ENDS, Compiled
 from plc_runtime.lang.diagnostics import Diagnostics
-from plc_runtime.lang.model import PouInfo, Project, Var
+from plc_runtime.lang.model import CheckedProject, PouInfo, Var
 from plc_runtime.lang.parser import parse
 from plc_runtime.lang.types import DATES, EnumT, Type, base_of, is_kind
 from plc_runtime.lang.values import format_date, format_time
 from plc_runtime.loader import Instance, to_python
+from plc_runtime.views.render import Power, child_key
 
 COMPARE: dict[str, Callable[[Any, Any], bool]] = {
     "EQU": operator.eq,
@@ -286,7 +286,7 @@ def _move(expr: ast.Expr) -> ast.CallStmt:
     return ast.CallStmt(span, ast.Call(span, ast.Name(span, "MOVE"), [ast.Arg(None, expr, False, span)]))
 
 
-def _compile(text: str, expr: ast.Expr, project: Project, info: PouInfo, namespace: dict) -> Operand:
+def _compile(text: str, expr: ast.Expr, project: CheckedProject, info: PouInfo, namespace: dict) -> Operand:
     if expr.ty is None or expr.ty is ERROR:
         return Operand(text, expr.ty, None, f"{text} cannot be shown (the view could not type it)")
     temps = _temps(expr)
