@@ -204,15 +204,24 @@ def run_runtime(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     runtime.open()  # first: the servers' threads inherit the runtime's scheduling (docs/engine.md)
+    # closed before the runtime; the tag server after it, since every scan publishes to it until the
+    # scan thread has stopped
     closers: list[Closer] = []
-    try:
-        for starter in (start_tag_server, start_api):
-            closers.append(starter(runtime, project))
-    except OSError as exc:
-        print(f"plclab runtime: {exc}", file=sys.stderr)
+    stop_tags: Closer | None = None
+
+    def shut_down() -> None:
         for close in reversed(closers):
             close()
         runtime.close()
+        if stop_tags is not None:
+            stop_tags()
+
+    try:
+        stop_tags = start_tag_server(runtime, project)
+        closers.append(start_api(runtime, project))
+    except OSError as exc:
+        print(f"plclab runtime: {exc}", file=sys.stderr)
+        shut_down()
         return 1
     if project.watch:
         watcher = FileWatcher(runtime, project.programs)
@@ -230,9 +239,7 @@ def run_runtime(args: argparse.Namespace) -> int:
         flush=True,
     )
     stop.wait()
-    for close in reversed(closers):
-        close()
-    runtime.close()
+    shut_down()
     for name, s in runtime.stats().items():
         figures = f"exec p99 {s.exec_us_p99:.0f} us, lateness p99 {s.lateness_us_p99:.0f} us"
         print(f"runtime: task {name}: {s.cycles} scans, {s.overruns} overruns, {figures}")
