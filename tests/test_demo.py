@@ -33,16 +33,25 @@ def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> str:
     raise AssertionError(f"no '{text}' within {timeout} s:\n{''.join(seen)}")
 
 
-def test_demo_brings_up_the_bench_and_stops_on_ctrl_c(tmp_path):
-    env = {**os.environ, "PLCLAB_HMI_DATA": str(tmp_path / "hmi"), "PLCLAB_HMI_ADMIN_PASSWORD": "demo-pass-1"}
-    proc = subprocess.Popen(
+def demo_env(tmp_path) -> dict[str, str]:
+    hmi = {"PLCLAB_HMI_DATA": str(tmp_path / "hmi"), "PLCLAB_HMI_ADMIN_PASSWORD": "demo-pass-1"}
+    return {**os.environ, **hmi}
+
+
+def start_demo(tmp_path) -> subprocess.Popen:
+    """`plclab demo` without a terminal, its output (stderr too) read line by line."""
+    return subprocess.Popen(
         [sys.executable, "-m", "plc_runtime.cli", "demo"],
         cwd=REPO,
-        env=env,
+        env=demo_env(tmp_path),
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
     )
+
+
+def test_demo_brings_up_the_bench_and_stops_on_ctrl_c(tmp_path):
+    proc = start_demo(tmp_path)
     try:
         banner = wait_for_line(proc, "Press Ctrl-C to stop.", timeout=90)
         for service in SERVICES:
@@ -100,7 +109,7 @@ def read_until(fd: int, text: str, timeout: float) -> str:
 
 def test_make_demo_then_ctrl_c_on_its_terminal_exits_0_and_says_the_bench_stopped(tmp_path):
     """Ctrl-C on a terminal reaches make too: make must see a clean stop, not report an interrupt."""
-    env = {**os.environ, "PLCLAB_HMI_DATA": str(tmp_path / "hmi"), "PLCLAB_HMI_ADMIN_PASSWORD": "demo-pass-1"}
+    env = demo_env(tmp_path)
     pid, fd = pty.fork()
     if pid == 0:  # the child: a new session whose controlling terminal is the pty, as in a shell
         os.chdir(REPO)
@@ -122,15 +131,7 @@ def test_make_demo_then_ctrl_c_on_its_terminal_exits_0_and_says_the_bench_stoppe
 
 
 def test_a_box_that_crashes_ends_the_demo_with_1_naming_the_box(tmp_path):
-    env = {**os.environ, "PLCLAB_HMI_DATA": str(tmp_path / "hmi"), "PLCLAB_HMI_ADMIN_PASSWORD": "demo-pass-1"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "plc_runtime.cli", "demo"],
-        cwd=REPO,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = start_demo(tmp_path)
     try:
         wait_for_line(proc, "Press Ctrl-C to stop.", timeout=90)
         children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
