@@ -103,6 +103,10 @@ class DeployReport:
 
 
 LOCKSTEP_MIN_WATCHDOG_S = 0.5  # wall-clock floor of a lockstep scan's watchdog budget
+# Floor of the stalled-scan budget: a shared 2-core VM stalled the scan thread of a healthy runtime
+# for 134 and 214 ms (disk writeback after a package install, other builds beside it); a budget
+# below that would FAULT a PLC that is not stalled.
+STALL_FLOOR_US = 500_000
 
 
 @dataclass(eq=False)
@@ -713,9 +717,10 @@ class Runtime:
 
     def _stall_budget_us(self) -> tuple[int, int]:
         """(budget, watchdog): the I/O task's scans start one interval apart, and a scan may run up
-        to its watchdog, so a gap longer than the interval plus the longest watchdog is a stall."""
+        to its watchdog, so a gap longer than the interval plus the longest watchdog, and at least
+        STALL_FLOOR_US, is a stall."""
         watchdog = max(t.plan.watchdog_us for t in self._tasks)
-        return self._io_task.plan.interval_us + watchdog, watchdog
+        return max(self._io_task.plan.interval_us + watchdog, STALL_FLOOR_US), watchdog
 
     def _supervise(self) -> None:
         """Give every device the safe outputs and the stall budget (after open and each deploy)."""

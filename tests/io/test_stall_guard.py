@@ -22,7 +22,7 @@ from tests.engine.conftest import BENCH, write_project
 from .test_modbus_driver import plant, plant_volts, wait_for  # noqa: F401 - the plant fixture
 
 SAFE_MV = 7  # [safe_outputs] of the motor command: not 0, so the test sees the project's value
-HOLD_S = 1.5  # far longer than the stall budget (10 ms interval + 100 ms watchdog)
+HOLD_S = 1.5  # far longer than the stall budget (10 ms interval + 100 ms watchdog, at least 0.5 s)
 
 WATCH = """
 import sys, time
