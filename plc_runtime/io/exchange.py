@@ -10,9 +10,10 @@ exponential backoff. End of file on stdin (the runtime stopped or died) ends the
 The exchange also guards the device against a stalled scan, which nothing inside the runtime's
 process can do (a thread there needs the GIL too): the scan hands outputs over on every scan of
 the I/O task, so when none come for longer than the budget the runtime gave (`Driver.supervise`:
-the I/O task's interval plus the longest watchdog), the exchange writes the device's safe outputs
-itself, as an I/O module does on loss of its master, counts a stall in the status and holds the
-safe outputs until the runtime has acknowledged it (the scan, running again, then goes to FAULT).
+the I/O task's interval plus the longest watchdog, at least 0.5 s), the exchange writes the
+device's safe outputs itself, as an I/O module does on loss of its master, counts a stall in the
+status and holds the safe outputs until the runtime has acknowledged it (the scan, running again,
+then goes to FAULT).
 """
 
 from __future__ import annotations
