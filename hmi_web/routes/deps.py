@@ -30,31 +30,31 @@ def _hmi(conn: HTTPConnection) -> Hmi:
 
 
 def _users(conn: HTTPConnection) -> Users:
-    return conn.app.state.hmi.users
+    return conn.app.state.users
 
 
 def _audit(conn: HTTPConnection) -> Audit:
-    return conn.app.state.hmi.audit
+    return conn.app.state.audit
 
 
 def _throttle(conn: HTTPConnection) -> LoginThrottle:
-    return conn.app.state.hmi.throttle
+    return conn.app.state.throttle
 
 
 def _alarms(conn: HTTPConnection) -> Alarms:
-    return conn.app.state.hmi.alarms
+    return conn.app.state.alarms
 
 
 def _historian(conn: HTTPConnection) -> Historian:
-    return conn.app.state.hmi.historian
+    return conn.app.state.historian
 
 
 def _engineering(conn: HTTPConnection) -> EngineeringClient | None:
-    return conn.app.state.hmi.engineering
+    return conn.app.state.engineering
 
 
 def _config(conn: HTTPConnection) -> Config:
-    return conn.app.state.hmi.settings.config
+    return conn.app.state.config
 
 
 HmiDep = Annotated[Hmi, Depends(_hmi)]
