@@ -267,9 +267,78 @@ class VarSection:
     span: Span
 
 
+# ---- sequential function charts (IEC 61131-3 sec. 6.7; textual form as in its annex B) -------------
+
+
+@dataclass
+class ActionAssociation:
+    """One line of a step's action block: `ACTION_NAME(qualifier[, duration][, indicator])`.
+
+    qualifier: N, R, S, L, D, P, P0, P1, SD, DS or SL; `duration` is the TIME of L, D, SD, DS and SL.
+    """
+
+    action: str
+    qualifier: str
+    duration: Expr | None
+    indicator: str | None
+    span: Span
+
+
+@dataclass
+class Step:
+    """A step; its flags are read in the program as `NAME.X` (active) and `NAME.T` (time active)."""
+
+    name: str
+    initial: bool
+    actions: list[ActionAssociation]
+    span: Span
+
+
+@dataclass
+class Transition:
+    """`TRANSITION [name] [(PRIORITY := n)] FROM sources TO targets := condition; END_TRANSITION`.
+
+    Several sources make a simultaneous convergence, several targets a simultaneous divergence; several
+    transitions from one step make an alternative divergence, taken in `priority` order (lower first),
+    then in the order written. A named transition's condition may be statements assigning its name
+    (`body`), in which case `condition` is None.
+    """
+
+    name: str | None
+    sources: list[str]
+    targets: list[str]
+    priority: int | None
+    condition: Expr | None
+    body: list[Stmt]
+    span: Span
+
+
+@dataclass
+class Action:
+    """`ACTION name: statements END_ACTION`; its flags are `NAME.Q` (running) and `NAME.A` (active)."""
+
+    name: str
+    body: list[Stmt]
+    span: Span
+
+
+@dataclass
+class Sfc:
+    """A POU's SFC body: steps, transitions and actions as declared (a chart has one initial step)."""
+
+    steps: list[Step]
+    transitions: list[Transition]
+    actions: list[Action]
+    span: Span
+
+
 @dataclass
 class Pou:
-    """kind: PROGRAM, FUNCTION_BLOCK or FUNCTION (with `return_type`)."""
+    """kind: PROGRAM, FUNCTION_BLOCK or FUNCTION (with `return_type`).
+
+    A POU written in SFC has `sfc` set; `body` then holds the statements written outside the chart
+    (none in the textual form) which run before it.
+    """
 
     kind: str
     name: str
@@ -277,6 +346,7 @@ class Pou:
     sections: list[VarSection]
     body: list[Stmt]
     span: Span
+    sfc: Sfc | None = None
 
 
 @dataclass

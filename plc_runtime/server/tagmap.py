@@ -126,6 +126,11 @@ class TagDef:
         """The one-based Modicon address, as FUXA and KEPServerEX show it (holding register 0 is 400001)."""
         return MODICON[self.table] + self.address + 1
 
+    @property
+    def metric(self) -> str:
+        """The Sparkplug B metric name: the tag's path with "/" between its parts (Sparkplug's folders)."""
+        return self.name.replace(".", "/")
+
     def record(self) -> dict[str, object]:
         """The tag as CSV/JSON fields (the word order is given once, in the export's metadata)."""
         return {"name": self.name, "type": self.type, "access": self.access, "table": str(self.table),
