@@ -12,7 +12,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.control.test_silva2013_realtime import Process
+from tests.control.realtime import Process
 
 from .conftest import write_project
 
