@@ -25,12 +25,12 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 # The system programs the tests run (chromium) come first: tools/system-packages.sh installs them or
-# says how; tools/fuxa.sh installs FUXA (npm) into ~/.cache/plclab once. pytest exits 5 when no test was
-# collected: absent tests are not a failure.
+# says how; tools/fuxa.sh installs FUXA (npm) into ~/.cache/plclab once. tools/pytest.sh runs the
+# suite in parallel, then the real-time tests alone.
 test: lint
 	@bash tools/system-packages.sh
 	@bash tools/fuxa.sh >/dev/null
-	$(BIN)/python -m pytest; rc=$$?; if [ $$rc -eq 5 ]; then rc=0; fi; exit $$rc
+	@bash tools/pytest.sh $(BIN)/python
 
 bench: $(STAMP)
 	for f in benchmarks/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

@@ -13,10 +13,15 @@ import time
 from pathlib import Path
 
 import httpx
+import pytest
 from pymodbus.client import ModbusTcpClient
 
 from plc_runtime.commands.demo import API_PORT, HMI_PORT, HOST, PLANT_PORT, SERVICES, TAG_SERVER_PORT
 from tests.conftest import REPO
+
+# The demo listens on its fixed ports and keeps its state beside the shipped project, as `make demo`
+# does for a user: these tests take turns on one worker.
+pytestmark = pytest.mark.xdist_group("demo")
 
 
 def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> str:

@@ -252,6 +252,7 @@ def test_make_demo_runs_the_project_it_is_given():
     assert [s.argv for s in default_services if s.name == "runtime"] == [("--project", DEFAULT_PROJECT)]
 
 
+@pytest.mark.realtime
 def test_bench_online_change_and_typo_as_the_tutorial_says(copy):
     every = blocks()
     bench = [b for b in every if b.section in BENCH_SECTIONS]
