@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import PurePath
 from types import CodeType
 
-from plc_runtime.lang import ast, ladder, plcopen
+from plc_runtime.lang import ast, ladder, plcopen, sfc
 from plc_runtime.lang.check import check
 from plc_runtime.lang.codegen import class_name, function_name, generate, library_name
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, Diagnostics, Span
@@ -116,6 +116,7 @@ def load(
     watchdog = Watchdog()
     namespace = dict(NAMESPACE, _wd=watchdog, __name__="plc_program")
     namespace.update({library_name(name.upper()): cls for name, cls in library.items()})
+    namespace.update(sfc.NAMESPACE)  # the step and action blocks charts are lowered to
     try:
         exec(code, namespace)  # noqa: S102 - our own generated code
     except Exception as exc:  # noqa: BLE001

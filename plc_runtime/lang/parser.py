@@ -209,7 +209,10 @@ class _Parser:
 
     def pou(self) -> ast.Pou:
         pou, end = self.pou_head()
-        pou.body = self.statements(end, f"{pou.kind} {pou.name}", pou.span)
+        if self.at_sfc() and pou.kind != "FUNCTION":
+            pou.sfc = self.chart(end, pou)
+        else:
+            pou.body = self.statements(end, f"{pou.kind} {pou.name}", pou.span)
         return pou
 
     def pou_head(self) -> tuple[ast.Pou, str]:
@@ -589,6 +592,13 @@ class _Parser:
                 self.end_statement(word)
                 return simple(tok.span)
             raise _SyntaxError(tok.span, f"expected a statement, found {describe(tok)}")
+        if self.at_sfc():
+            raise _SyntaxError(
+                tok.span,
+                f"{tok.value} among statements: a body is either ST statements or an SFC chart "
+                "(steps, transitions, actions), not both; a chart's statements go in its ACTIONs "
+                "and a FUNCTION has no chart",
+            )
         if tok.kind != "IDENT":
             raise _SyntaxError(tok.span, f"expected a statement, found {describe(tok)}")
         target = self.postfix()
@@ -670,6 +680,168 @@ class _Parser:
         body = self.statements("END_FOR", "FOR", start.span)
         self.accept_op(";")
         return ast.For(start.span, ast.Name(var.span, var.value, var.text), first, last, step, body)
+
+    # ---- sequential function charts (IEC 61131-3 sec. 6.7, textual form of annex B) -----------
+    # STEP, INITIAL_STEP, TRANSITION, ACTION and their END_ words are read as SFC keywords where an
+    # element can start (a name follows them); elsewhere they stay names, so programs that call a
+    # variable `step` keep compiling (docs/st-language.md, SFC).
+
+    def at_sfc(self) -> bool:
+        """Whether an SFC element starts here: `STEP name`, `INITIAL_STEP name`, `ACTION name`,
+        `TRANSITION FROM`, `TRANSITION name` or `TRANSITION (PRIORITY := ...)`."""
+        tok, nxt = self.tok, self.peek()
+        if tok.kind != "IDENT" or tok.value not in _SFC_ELEMENTS:
+            return False
+        if nxt.kind == "IDENT":
+            return True
+        return (
+            tok.value == "TRANSITION"
+            and nxt.kind == "OP"
+            and nxt.value == "("
+            and self.peek(2).kind == "IDENT"
+            and self.peek(2).value == "PRIORITY"
+        )
+
+    def at_word(self, word: str) -> bool:
+        return self.tok.kind == "IDENT" and self.tok.value == word
+
+    def expect_word(self, word: str, context: str) -> Token:
+        if not self.at_word(word):
+            raise self.fail(f"'{word}'", context)
+        return self.advance()
+
+    def chart(self, end: str, pou: ast.Pou) -> ast.Sfc:
+        """The elements of a POU body written in SFC, up to and including `end`."""
+        sfc = ast.Sfc([], [], [], self.tok.span)
+        while not self.accept_kw(end):
+            if self.tok.kind == "EOF" or self.at_kw(*_TOP, *_BLOCK_ENDS):
+                raise self.fail(f"'{end}'", f"to close {pou.kind} {pou.name}")
+            try:
+                if not self.at_sfc():
+                    raise self.fail(
+                        f"INITIAL_STEP, STEP, TRANSITION, ACTION or '{end}'",
+                        "in a chart (its statements go in ACTIONs)",
+                    )
+                word = self.tok.value
+                if word in ("STEP", "INITIAL_STEP"):
+                    sfc.steps.append(self.step())
+                elif word == "TRANSITION":
+                    sfc.transitions.append(self.transition())
+                else:
+                    sfc.actions.append(self.action())
+            except _SyntaxError as err:
+                self.error(err)
+                self.advance()
+                while self.tok.kind != "EOF" and not self.at_sfc() and not self.at_kw(end, *_TOP):
+                    self.advance()
+        return sfc
+
+    def step(self) -> ast.Step:
+        start = self.advance()
+        name = self.expect_ident(f"the name of the {start.value}")
+        self.expect_op(":", f"after {start.value} {name.text}")
+        actions: list[ast.ActionAssociation] = []
+        while not self.at_word("END_STEP"):
+            if self.tok.kind != "IDENT" or self.at_sfc():
+                raise self.fail(f"an action association such as 'A1(N);' or 'END_STEP' in step {name.text}")
+            actions.append(self.association())
+        self.advance()
+        self.accept_op(";")
+        return ast.Step(name.value, start.value == "INITIAL_STEP", actions, start.span)
+
+    def association(self) -> ast.ActionAssociation:
+        """`A1(N);`, `A2(L, T#2s);`, `A3(D, T#1s, Ind);`, `A4();` (N): the qualifier, for the timed ones
+        a duration (a TIME literal or variable), then an indicator variable."""
+        name = self.advance()
+        self.expect_op("(", f"after the action name '{name.text}'")
+        qualifier, duration, indicator = "N", None, None
+        if self.tok.kind == "IDENT":
+            qualifier = self.advance().value
+        elif not self.at_op(")"):
+            raise self.fail("an action qualifier (N, R, S, L, D, P, P0, P1, SD, DS or SL)")
+        if self.accept_op(","):
+            if qualifier in TIMED_QUALIFIERS or self.tok.kind == "TIME":
+                duration = self.expression()
+                if self.accept_op(","):
+                    indicator = self.expect_ident("an indicator variable").value
+            else:
+                indicator = self.expect_ident("an indicator variable").value
+        self.expect_op(")", f"to close the action association of '{name.text}'")
+        span = self.ended(name.span)
+        self.expect_op(";", f"after the action association of '{name.text}'")
+        return ast.ActionAssociation(name.value, qualifier, duration, indicator, span)
+
+    def step_list(self, what: str) -> list[str]:
+        if not self.accept_op("("):
+            return [self.expect_ident(f"the {what} step").value]
+        names = [self.expect_ident(f"a {what} step").value]
+        while self.accept_op(","):
+            names.append(self.expect_ident(f"a {what} step").value)
+        self.expect_op(")", f"to close the {what} steps")
+        return names
+
+    def transition(self) -> ast.Transition:
+        start = self.advance()
+        name = None
+        if self.tok.kind == "IDENT" and not self.at_word("FROM"):
+            name = self.advance().value
+        priority = None
+        if self.accept_op("("):
+            self.expect_word("PRIORITY", "in the transition's '(PRIORITY := n)'")
+            self.expect_op(":=", "after PRIORITY")
+            if self.tok.kind != "INT":
+                raise self.fail("a priority (a whole number, lower first)")
+            priority = self.advance().value
+            self.expect_op(")", "after the priority")
+        self.expect_word("FROM", "in the transition (TRANSITION FROM s1 TO s2 := condition;)")
+        sources = self.step_list("source")
+        self.expect_kw("TO", "after the transition's source steps")
+        targets = self.step_list("target")
+        condition, body = None, []
+        if self.accept_op(":="):
+            condition = self.expression()
+            self.expect_op(";", "after the transition condition")
+        elif self.at_op(":") and name is not None:
+            self.advance()
+            body = self.sfc_statements("END_TRANSITION", f"TRANSITION {name}", start.span)
+        else:
+            raise self.fail(
+                "':= condition;'" + (" or ': statements assigning the transition'" if name else ""),
+                "after the target steps",
+            )
+        if condition is not None:
+            self.expect_word("END_TRANSITION", "after the transition condition")
+        self.accept_op(";")
+        return ast.Transition(name, sources, targets, priority, condition, body, start.span)
+
+    def action(self) -> ast.Action:
+        start = self.advance()
+        name = self.expect_ident("the action name")
+        self.expect_op(":", f"after ACTION {name.text}")
+        body = self.sfc_statements("END_ACTION", f"ACTION {name.text}", start.span)
+        self.accept_op(";")
+        return ast.Action(name.value, body, start.span)
+
+    def sfc_statements(self, end: str, opener: str, opened: Span) -> list[ast.Stmt]:
+        """Statements up to the name-like keyword `end` (END_ACTION, END_TRANSITION), consumed."""
+        body: list[ast.Stmt] = []
+        while not self.at_word(end):
+            if self.tok.kind == "EOF" or self.at_kw(*_BLOCK_ENDS, *_TOP) or self.at_sfc():
+                raise _SyntaxError(
+                    self.tok.span,
+                    f"expected '{end}' to close the {opener} at line {opened.line}, "
+                    f"found {describe(self.tok)}",
+                )
+            first = self.tok
+            try:
+                stmt = self.statement()
+                stmt.span = self.ended(stmt.span)
+                body.append(stmt)
+            except _SyntaxError as err:
+                self.error(err)
+                self.recover(first)
+        self.advance()
+        return body
 
     # ---- expressions (IEC precedence, lowest first) -------------------------------------------
 
@@ -832,6 +1004,9 @@ class _Parser:
 
 
 _OPERATOR_KEYWORDS = ("AND", "OR", "XOR", "NOT", "MOD")
+_SFC_ELEMENTS = frozenset({"STEP", "INITIAL_STEP", "TRANSITION", "ACTION"})
+QUALIFIERS = ("N", "R", "S", "L", "D", "P", "P0", "P1", "SD", "DS", "SL")
+TIMED_QUALIFIERS = frozenset({"L", "D", "SD", "DS", "SL"})
 
 # For the other front ends (ladder .ld, PLCopen XML) that reuse the declaration and expression grammar.
 Parser = _Parser

@@ -1,7 +1,8 @@
 """Semantic check: names, types, assignability, call parameters. Collects every error it finds.
 
 The check runs in passes over all units together (a project may span files): nesting limits, then
-every TYPE and POU name, the types, each POU's variables, each body, the configurations. It
+every TYPE and POU name, the types, each POU's variables, each chart (check/sfc.py), each body,
+the configurations. It
 annotates the tree in place (`ty` on expressions, `ref` on names and calls: check/resolved.py) and
 builds the `CheckedProject` model; code generation runs only when it reported nothing. Each
 diagnostic carries a code (E001...), documented in docs/st-language.md.
@@ -15,7 +16,7 @@ from collections.abc import Mapping
 from functools import partial
 
 from plc_runtime.lang import ast
-from plc_runtime.lang.check import configuration, declarations, expressions, statements
+from plc_runtime.lang.check import configuration, declarations, expressions, sfc, statements
 from plc_runtime.lang.check.context import ERROR, Context
 from plc_runtime.lang.diagnostics import Diagnostics
 from plc_runtime.lang.model import CheckedProject, Var
@@ -40,6 +41,9 @@ def check(units: list[ast.Unit], library: Mapping[str, type], diags: Diagnostics
         declarations.named_type(ctx, name, decl.span)
     for pou in ctx.pou_decls.values():
         ctx.guard(pou.span, partial(declarations.declare_vars, ctx, pou))
+    for name, pou in ctx.pou_decls.items():
+        if pou.sfc is not None:
+            ctx.guard(pou.span, partial(sfc.chart, ctx, pou, ctx.project.pous[name]))
     for name, pou in ctx.pou_decls.items():
         ctx.guard(pou.span, partial(statements.body, ctx, ctx.project.pous[name]))
     for unit in units:
