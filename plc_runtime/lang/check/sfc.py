@@ -65,7 +65,8 @@ def chart(ctx: Context, pou: ast.Pou, info: PouInfo) -> None:
                 ctx.error(
                     "E133", t.condition.span, f"a transition condition must be BOOL, got {typename(ct)}"
                 )
-    _reachable(ctx, chart_, initial[0] if initial else None)
+    if len(ctx.diags.errors) == errors:  # a chart with wrong names would warn of its mistakes again
+        _reachable(ctx, chart_, initial[0])
     _no_writes(ctx, pou, chart_, bool_actions)
     if len(ctx.diags.errors) == errors:
         info.body = pou.body + sfc.lower(chart_, bool_actions)
@@ -179,10 +180,8 @@ def _bool_variable(info: PouInfo, name: str, writable: bool) -> bool:
     return not writable or not (v.constant or v.section == "VAR_INPUT")
 
 
-def _reachable(ctx: Context, chart_: ast.Sfc, initial: ast.Step | None) -> None:
+def _reachable(ctx: Context, chart_: ast.Sfc, initial: ast.Step) -> None:
     """Warn of steps no sequence of transitions from the initial step can activate."""
-    if initial is None:
-        return
     reached = {initial.name}
     grew = True
     while grew:
@@ -210,12 +209,12 @@ def _no_writes(ctx: Context, pou: ast.Pou, chart_: ast.Sfc, bool_actions: list[s
                 root = root.base
             if not isinstance(root, ast.Name) or root.name not in blocks or root is target and not called:
                 continue
-            what = "step" if root.name in {s.name for s in chart_.steps} else "action"
-            flags = " and ".join(sfc.FLAGS["SFC_STEP" if what == "step" else "SFC_ACTION"])
+            step = root.name in {s.name for s in chart_.steps}
+            flags = " and ".join(sfc.FLAGS["SFC_STEP" if step else "SFC_ACTION"])
             ctx.error(
                 "E136",
                 target.span,
-                f"{root.spelling} is a {what} of the chart, which alone "
+                f"{root.spelling} is {'a step' if step else 'an action'} of the chart, which alone "
                 f"{'calls it' if called else 'sets its flags'}: a program reads its {flags} and writes none",
             )
 
