@@ -3,6 +3,8 @@ and action flags, scan by scan (IEC 61131-3 sec. 6.7; docs/st-language.md, SFC).
 
 from __future__ import annotations
 
+from plc_runtime.engine.program import transfer
+
 from .conftest import instance
 
 
@@ -209,3 +211,25 @@ def test_a_variable_named_step_or_action_outside_a_chart_still_compiles():
     assert plc.read("step") == 1 and plc.read("action") == 1
     with_chart = chart(SEQUENCE, "go : BOOL := TRUE; step : INT;")
     assert trace(with_chart, ["S1.X", "step"], 1) == [(True, 0)]
+
+
+def test_in_a_configuration_the_flags_are_read_under_the_program_instance():
+    source = chart(SEQUENCE, "go : BOOL := TRUE;") + (
+        "CONFIGURATION C\nRESOURCE R ON CPU\nTASK t (INTERVAL := T#10ms);\n"
+        "PROGRAM main WITH t : P;\nEND_RESOURCE\nEND_CONFIGURATION\n"
+    )
+    plc = instance(source)
+    plc.scan(0)
+    assert plc.read("main.S1.X") is True and plc.read("main.S1.T") == 0
+    paths = {e.path for e in plc.variables()}
+    assert {"MAIN.S0.X", "MAIN.S1.T"} <= paths
+
+
+def test_an_online_change_keeps_the_chart_where_it_was():
+    old = instance(chart(SEQUENCE, "go : BOOL := TRUE;"))
+    old.scan(0)
+    old.scan(100_000)
+    new = instance(chart(SEQUENCE, "go : BOOL := TRUE; extra : INT;"))
+    transfer(old, new)
+    new.scan(200_000)
+    assert (new.read("S2.X"), new.read("S0.X")) == (False, True)  # S2 was active: the chart went on
