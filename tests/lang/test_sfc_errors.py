@@ -8,7 +8,9 @@ import pytest
 
 from plc_runtime.lang.compiler import diagnose
 from plc_runtime.stdlib import LIBRARY
+from tests.conftest import REPO
 
+from .conftest import instance
 from .test_sfc import chart
 
 BASE = """
@@ -134,3 +136,15 @@ def test_plclab_exec_prints_step_flags(run_plclab, tmp_path):
     result = run_plclab("exec", str(prog), "--script", str(script), "--json")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout) == {"S0.X": True, "S1.X": False, "S1.T": "T#50ms"}
+
+
+def test_the_documented_example_compiles_and_runs():
+    text = (REPO / "docs" / "st-language.md").read_text()
+    section = text[text.index("## SFC") :]
+    example = section[section.index("```\n") + 4 : section.index("```", section.index("```\n") + 4)]
+    assert diagnose({"filler.st": example}, LIBRARY) == []
+    plc = instance(example)
+    plc.write("Start", True)
+    plc.scan(0)
+    plc.scan(100_000)
+    assert (plc.read("Fill.X"), plc.read("Valve"), plc.read("Lamp"), plc.read("n")) == (True, True, True, 1)
