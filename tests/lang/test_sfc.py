@@ -3,6 +3,7 @@ and action flags, scan by scan (IEC 61131-3 sec. 6.7; docs/st-language.md, SFC).
 
 from __future__ import annotations
 
+from plc_runtime.engine import retain
 from plc_runtime.engine.program import transfer
 
 from .conftest import instance
@@ -192,16 +193,24 @@ END_PROGRAM
     assert plc.read("s.Busy.X") is True and plc.read("s.Idle.X") is False
 
 
-def test_the_chart_restarts_at_its_initial_step_and_keeps_no_flag_retained():
-    source = chart(SEQUENCE, "go : BOOL := TRUE;").replace("VAR\n", "VAR RETAIN\n", 1)
+def test_a_warm_restart_restores_retain_and_begins_the_chart_at_its_initial_step():
+    source = chart(SEQUENCE, "go : BOOL := TRUE; n : INT;").replace("VAR\n", "VAR RETAIN\n", 1)
     plc = instance(source)
+    plc.write("n", 7)
     plc.scan(0)
     plc.scan(100_000)
     assert plc.read("S2.X") is True
-    retained = {e.path for e in plc.variables() if e.retain}
-    assert retained == {"GO"}
-    again = instance(source)  # a cold or warm restart builds the instance anew
-    assert again.read("S0.X") is True and again.read("S2.X") is False
+    saved = retain.snapshot_of(plc)
+    assert set(saved.values) == {"GO", "N"}  # no step or action flag is RETAIN
+    again = instance(source)  # a warm restart: a new instance, RETAIN written back
+    assert retain.restore(again, {k: v for k, (_, v) in saved.values.items()}) == []
+    again.scan(200_000)
+    assert (again.read("n"), again.read("S0.X"), again.read("S1.X"), again.read("S2.X")) == (
+        7,
+        False,
+        True,
+        False,
+    )
 
 
 def test_a_variable_named_step_or_action_outside_a_chart_still_compiles():

@@ -75,6 +75,14 @@ def test_two_durations_for_one_action_and_qualifier():
     assert "another L duration at line 6" in diags[0][3]
 
 
+def test_a_variable_with_a_name_the_chart_makes_for_itself():
+    body = BASE.replace("STEP S1: END_STEP", "STEP S1: b(N); END_STEP")
+    diags = found(body, DECLS + " b__ACTION : INT; SFC__FIRED1 : BOOL;")
+    assert [(c, line) for c, line, *_ in diags] == [("E131", 3), ("E131", 3)]
+    assert "the name the chart of P gives its own action control block" in diags[0][3]
+    assert "gives its own transition flag" in diags[1][3]
+
+
 def test_the_chart_alone_writes_its_flags_and_calls_its_blocks():
     body = BASE.replace("STEP S1: END_STEP", "STEP S1: Act(N); END_STEP")
     body += "ACTION Act: S0.X := TRUE; Act.Q := FALSE; S1(ENTERED := TRUE); S0.T := T#1s; END_ACTION\n"

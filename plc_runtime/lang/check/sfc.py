@@ -53,11 +53,20 @@ def chart(ctx: Context, pou: ast.Pou, info: PouInfo) -> None:
                     "E132", t.span, f"the transition names step '{name}', which the chart does not declare"
                 )
     bool_actions = _associations(ctx, chart_, info)
+    named = steps | {a.name for a in chart_.actions} | {t.name for t in chart_.transitions if t.name}
     for v in sfc.chart_vars(chart_, bool_actions):
-        if v.name not in info.vars:
-            info.vars[v.name] = v
-            if info.fb_type is not None and v.section == "VAR":
-                info.fb_type.locals[v.name] = v.type
+        if v.name in info.vars:
+            if v.name not in named:  # a name the chart makes for itself (the others are told above)
+                ctx.error(
+                    "E131",
+                    info.vars[v.name].span,
+                    f"variable '{v.name}' has the name the chart of {pou.name} gives its own "
+                    f"{'action control block' if v.name.endswith('__ACTION') else 'transition flag'}",
+                )
+            continue
+        info.vars[v.name] = v
+        if info.fb_type is not None and v.section == "VAR":
+            info.fb_type.locals[v.name] = v.type
     for t in chart_.transitions:
         if t.condition is not None:
             ct = expressions.expr(ctx, t.condition)
