@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from .test_sfc import chart, trace
@@ -99,3 +101,26 @@ def test_a_duration_may_be_a_time_variable():
     body = TIMELINE.format(assoc="Act(L, limit);")
     rows = trace(chart(body, "runs : INT; limit : TIME := T#300ms;"), ["Act.Q"], 6)
     assert bits(rows, 0) == "111000"
+
+
+def test_plclab_exec_gives_the_same_scans_as_the_api(run_plclab, tmp_path):
+    assocs = "qn(N); ql(L, T#200ms); qd(D, T#200ms); qp(P); qsd(SD, T#200ms); qsl(SL, T#200ms);"
+    decls = "runs : INT; qn, ql, qd, qp, qsd, qsl : BOOL;"
+    source = chart(TIMELINE.format(assoc=assocs + " Act(P0);"), decls)
+    reads = ["qn", "ql", "qd", "qp", "qsd", "qsl", "Act.A", "runs", "S1.T"]
+    prog = tmp_path / "qualifiers.st"
+    prog.write_text(source)
+    script = tmp_path / "scans.json"
+    steps: list[dict] = []
+    for k in range(10):
+        steps += [{"run": {"time_us": k * 100_000}}, {"read": reads}]
+    script.write_text(json.dumps(steps))
+    result = run_plclab("exec", str(prog), "--script", str(script), "--json")
+    assert result.returncode == 0, result.stderr
+    printed = [json.loads(line) for line in result.stdout.splitlines()]
+    api = trace(source, reads, 10)
+    as_printed = [dict(zip(reads, row, strict=True)) for row in api]
+    for row in as_printed:
+        row["S1.T"] = f"T#{row['S1.T'] // 1000}ms" if row["S1.T"] else "T#0s"
+    assert printed == as_printed
+    assert [r["qsd"] for r in printed] == [False, False] + [True] * 8  # stored: nothing resets qsd
