@@ -37,8 +37,9 @@ class StepBlock:
     """A step: `X` (active) and `T` (time since its activation, kept when it is left).
 
     The chart sets `X` and `ENTERED` (a transition into it fired this scan: T starts again from
-    T#0s, also for a step that loops back to itself); a call with `ENTERED` FALSE brings T to the
-    scan clock.
+    T#0s, also for a step that loops back to itself; the initial step is entered in the first
+    scan); a call with `ENTERED` FALSE brings T to the scan clock. `ENTERED` stays TRUE for the
+    rest of the scan: it is what P and P1 actions pulse on, once per activation.
     """
 
     __slots__ = ("ENTERED", "T", "X", "_clock", "_start")
@@ -53,7 +54,9 @@ class StepBlock:
 
     def __call__(self) -> None:
         now = self._clock.now_us
-        if self.ENTERED or (self.X and self._start is None):
+        if self.X and self._start is None:  # the initial step's first scan
+            self.ENTERED = True
+        if self.ENTERED:
             self._start = now
             self.T = 0
         elif self.X and self._start is not None:
@@ -77,7 +80,9 @@ class ActionControl:
     Q = N or S-stored or (L and not L elapsed) or D elapsed or P's rising edge or SD (stored, then
     delayed) or DS (delayed, then stored) or (SL stored and not SL elapsed); R resets S, SD, DS, SL.
     A = Q, or the one scan after Q falls (the final scan; not after a P pulse, so a P action runs
-    once), or P1's rising or P0's falling edge (run once, with Q FALSE).
+    once), or P1, or P0's falling edge (run once, with Q FALSE). The chart gives P and P1 the
+    `ENTERED` of their steps, a pulse of one scan per activation (also of a step that jumps back
+    to itself, which the X it stays would not show).
     """
 
     __slots__ = (
@@ -114,7 +119,7 @@ class ActionControl:
         self.A = False
         self._stored = {"S": False, "SD": False, "DS": False, "SL": False}
         self._since: dict[str, int | None] = {name: None for name in TIMED_QUALIFIERS}
-        self._last = {"P": False, "P1": False, "P0": False, "held": False}
+        self._last = {"P0": False, "held": False}
 
     def _elapsed(self, qualifier: str, on: bool) -> bool:
         """An on-delay of `T_<qualifier>` on `on`: TRUE once `on` has been TRUE that long."""
@@ -142,11 +147,10 @@ class ActionControl:
         stored_limited = sl and not self._elapsed("SL", sl)
         held = self.N or stored or limited or delayed or stored_delayed or delayed_stored or stored_limited
         last = self._last
-        pulse = self.P and not last["P"]
-        once = (self.P1 and not last["P1"]) or (last["P0"] and not self.P0)
+        once = self.P1 or (last["P0"] and not self.P0)
         final = last["held"] and not held
-        last.update(P=self.P, P1=self.P1, P0=self.P0, held=held)
-        self.Q = held or pulse
+        last.update(P0=self.P0, held=held)
+        self.Q = held or self.P
         self.A = self.Q or final or once
 
 
@@ -164,6 +168,7 @@ ACTION = FbT(
     {},
     ActionControl,
 )
+PULSED = ("P", "P1")  # qualifiers whose input is the steps' activation, not their activity
 # The names the generated module finds the blocks under (codegen.library_name of each type).
 NAMESPACE = {f"lib_{t.name}": t.cls for t in (STEP, INITIAL_STEP, ACTION)}
 # What the chart sets itself: a program reads these (`S1.X`, `A1.Q`) and writes none of them.
@@ -228,7 +233,8 @@ def lower(sfc: ast.Sfc, bool_actions: list[str]) -> list[ast.Stmt]:
         args: list[tuple[str, ast.Expr]] = []
         if sets:
             active = ast.Binary(s.span, "OR", active, _any(sets, s.span))
-            args.append(("ENTERED", _any(sets, s.span)))
+            entered = ast.Binary(s.span, "OR", _flag(s.span, s.name, "ENTERED"), _any(sets, s.span))
+            args.append(("ENTERED", entered))
         body.append(_call(s.span, s.name, [("X", active), *args]))
     for a in sfc.actions:
         body.append(_call(a.span, a.name, _control_inputs(sfc, a.name)))
@@ -248,7 +254,8 @@ def _control_inputs(sfc: ast.Sfc, action: str) -> list[tuple[str, ast.Expr]]:
     for s in sfc.steps:
         for assoc in s.actions:
             if assoc.action == action:
-                steps.setdefault(assoc.qualifier, []).append(_flag(assoc.span, s.name, "X"))
+                flag = "ENTERED" if assoc.qualifier in PULSED else "X"
+                steps.setdefault(assoc.qualifier, []).append(_flag(assoc.span, s.name, flag))
                 if assoc.duration is not None:
                     durations.setdefault(assoc.qualifier, assoc.duration)
     args = [(q, _or(flags)) for q, flags in steps.items()]

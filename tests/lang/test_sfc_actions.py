@@ -124,3 +124,16 @@ def test_plclab_exec_gives_the_same_scans_as_the_api(run_plclab, tmp_path):
         row["S1.T"] = f"T#{row['S1.T'] // 1000}ms" if row["S1.T"] else "T#0s"
     assert printed == as_printed
     assert [r["qsd"] for r in printed] == [False, False] + [True] * 8  # stored: nothing resets qsd
+
+
+def test_p_and_p1_pulse_on_each_activation_also_of_a_step_that_jumps_back_to_itself():
+    body = """
+INITIAL_STEP S0: Once(P1); Pulse(P); Held(N); END_STEP
+TRANSITION FROM S0 TO S0 := S0.T >= T#200ms; END_TRANSITION
+ACTION Once: ones := ones + 1; END_ACTION
+ACTION Pulse: pulses := pulses + 1; END_ACTION
+ACTION Held: kept := kept + 1; END_ACTION
+"""
+    rows = trace(chart(body, "ones, pulses, kept : INT;"), ["ones", "pulses", "kept", "Pulse.Q"], 6)
+    assert [r[:3] for r in rows] == [(1, 1, 1), (1, 1, 2), (2, 2, 3), (2, 2, 4), (3, 3, 5), (3, 3, 6)]
+    assert bits(rows, 3) == "101010"  # re-entered at 200 ms and 400 ms; N stays on throughout
