@@ -99,6 +99,12 @@ def test_an_unreachable_step_is_a_warning():
     assert "step LOST cannot be reached from the initial step S0" in diags[0][3]
 
 
+def test_an_action_no_step_names_is_a_warning():
+    diags = found(BASE + "ACTION Idle: x := 1; END_ACTION\n")
+    assert [(c, line) for c, line, *_ in diags] == [("W011", 10)]
+    assert "action IDLE is named by no step: it never runs" in diags[0][3]
+
+
 def test_syntax_errors_name_what_was_expected():
     mixed = found("x := 1;\n" + BASE)
     assert mixed[0][0] == "E100" and "either ST statements or an SFC chart" in mixed[0][3]

@@ -75,7 +75,7 @@ def chart(ctx: Context, pou: ast.Pou, info: PouInfo) -> None:
                     "E133", t.condition.span, f"a transition condition must be BOOL, got {typename(ct)}"
                 )
     if len(ctx.diags.errors) == errors:  # a chart with wrong names would warn of its mistakes again
-        _reachable(ctx, chart_, initial[0])
+        _unused(ctx, chart_, initial[0])
     _no_writes(ctx, pou, chart_, bool_actions)
     if len(ctx.diags.errors) == errors:
         info.body = pou.body + sfc.lower(chart_, bool_actions)
@@ -189,8 +189,13 @@ def _bool_variable(info: PouInfo, name: str, writable: bool) -> bool:
     return not writable or not (v.constant or v.section == "VAR_INPUT")
 
 
-def _reachable(ctx: Context, chart_: ast.Sfc, initial: ast.Step) -> None:
-    """Warn of steps no sequence of transitions from the initial step can activate."""
+def _unused(ctx: Context, chart_: ast.Sfc, initial: ast.Step) -> None:
+    """Warn of steps no sequence of transitions from the initial step can activate, and of actions
+    no step names."""
+    named = {assoc.action for s in chart_.steps for assoc in s.actions}
+    for a in chart_.actions:
+        if a.name not in named:
+            ctx.warning("W011", a.span, f"action {a.name} is named by no step: it never runs")
     reached = {initial.name}
     grew = True
     while grew:
