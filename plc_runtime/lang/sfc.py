@@ -3,7 +3,8 @@
 A chart becomes statements the checker and code generator already know, run once per scan (one
 evolution per scan, as the standard's rules of evolution say):
 
-1. every step block is called, so `S.T` is the time since its activation at this scan's clock;
+1. every active step's block is called, so `S.T` is the time since its activation at this scan's
+   clock;
 2. each transition whose source steps are all active is evaluated, in priority order (lower first,
    then as written); one whose source step an earlier transition of the same step has taken is not
    (alternative divergence); the firing ones are kept in VAR_TEMP flags, on the steps' state as the
@@ -107,7 +108,9 @@ class ActionControl:
         "_clock",
         "_stored",
         "_since",
-        "_last",
+        "_p0",
+        "_held",
+        "_busy",
     )
 
     def __init__(self, clock: ScanClock) -> None:
@@ -119,7 +122,9 @@ class ActionControl:
         self.A = False
         self._stored = {"S": False, "SD": False, "DS": False, "SL": False}
         self._since: dict[str, int | None] = {name: None for name in TIMED_QUALIFIERS}
-        self._last = {"P0": False, "held": False}
+        self._p0 = False  # P0 in the last scan
+        self._held = False  # Q without P in the last scan: its fall is the final scan
+        self._busy = False  # something stored or a timer running: the full update is needed
 
     def _elapsed(self, qualifier: str, on: bool) -> bool:
         """An on-delay of `T_<qualifier>` on `on`: TRUE once `on` has been TRUE that long."""
@@ -138,18 +143,24 @@ class ActionControl:
         return value
 
     def __call__(self) -> None:
-        stored = self._store("S", self.S)
-        limited = self.L and not self._elapsed("L", self.L)
-        delayed = self._elapsed("D", self.D)
-        stored_delayed = self._elapsed("SD", self._store("SD", self.SD))
-        delayed_stored = self._store("DS", self._elapsed("DS", self.DS))
-        sl = self._store("SL", self.SL)
-        stored_limited = sl and not self._elapsed("SL", sl)
-        held = self.N or stored or limited or delayed or stored_delayed or delayed_stored or stored_limited
-        last = self._last
-        once = self.P1 or (last["P0"] and not self.P0)
-        final = last["held"] and not held
-        last.update(P0=self.P0, held=held)
+        idle = not (self._busy or self.N or self.S or self.L or self.D or self.P or self.P1)
+        if idle and not (self.SD or self.DS or self.SL or self.P0):  # most actions, most scans
+            held = False
+        else:
+            stored = self._store("S", self.S)
+            limited = self.L and not self._elapsed("L", self.L)
+            delayed = self._elapsed("D", self.D)
+            stored_delayed = self._elapsed("SD", self._store("SD", self.SD))
+            delayed_stored = self._store("DS", self._elapsed("DS", self.DS))
+            sl = self._store("SL", self.SL)
+            stored_limited = sl and not self._elapsed("SL", sl)
+            held = (
+                self.N or stored or limited or delayed or stored_delayed or delayed_stored or stored_limited
+            )
+            self._busy = any(self._stored.values()) or any(t is not None for t in self._since.values())
+        once = self.P1 or (self._p0 and not self.P0)
+        final = self._held and not held
+        self._p0, self._held = self.P0, held
         self.Q = held or self.P
         self.A = self.Q or final or once
 
@@ -206,8 +217,9 @@ def chart_vars(sfc: ast.Sfc, bool_actions: list[str]) -> list[Var]:
 def lower(sfc: ast.Sfc, bool_actions: list[str]) -> list[ast.Stmt]:
     """The statements one scan of a checked chart runs (module docstring, 1 to 5)."""
     body: list[ast.Stmt] = []
-    for s in sfc.steps:
-        body.append(_call(s.span, s.name, [("ENTERED", _false(s.span))]))
+    for s in sfc.steps:  # only an active step has a time to bring up to date, or was entered
+        tick = _call(s.span, s.name, [("ENTERED", _false(s.span))])
+        body.append(ast.If(s.span, [(_flag(s.span, s.name, "X"), [tick])], []))
     order = sorted(range(len(sfc.transitions)), key=lambda k: (_priority(sfc.transitions[k]), k))
     for position, k in enumerate(order):
         t = sfc.transitions[k]
