@@ -224,9 +224,10 @@ def lower(sfc: ast.Sfc, bool_actions: list[str]) -> list[ast.Stmt]:
     for position, k in enumerate(order):
         t = sfc.transitions[k]
         earlier = [j for j in order[:position] if set(sfc.transitions[j].sources) & set(t.sources)]
-        guard = _all([_flag(t.span, name, "X") for name in t.sources], t.span)
-        for j in earlier:
-            guard = ast.Binary(t.span, "AND", guard, ast.Unary(t.span, "NOT", _name(t.span, fired_name(j))))
+        guard = _all([_flag(t.span, name, "X") for name in t.sources])
+        if earlier:  # an earlier transition took a source step: this one does not fire
+            taken = _any([fired_name(j) for j in earlier], t.span)
+            guard = ast.Binary(t.span, "AND", guard, ast.Unary(t.span, "NOT", taken))
         fired = _name(t.span, fired_name(k))
         if t.condition is not None:
             body.append(ast.Assign(t.span, fired, ast.Binary(t.span, "AND", guard, t.condition)))
@@ -295,19 +296,22 @@ def _call(span: Span, block: str, args: list[tuple[str, ast.Expr]]) -> ast.CallS
     return ast.CallStmt(span, call)
 
 
+def _balanced(op: str, items: list[ast.Expr]) -> ast.Expr:
+    """`a op b op c ...` as a balanced tree: a step entered from a hundred transitions nests seven
+    deep, not a hundred (Python's compiler refuses 200 nested parentheses)."""
+    if len(items) == 1:
+        return items[0]
+    half = len(items) // 2
+    return ast.Binary(items[0].span, op, _balanced(op, items[:half]), _balanced(op, items[half:]))
+
+
 def _or(items: list[ast.Expr]) -> ast.Expr:
-    result = items[0]
-    for item in items[1:]:
-        result = ast.Binary(item.span, "OR", result, item)
-    return result
+    return _balanced("OR", items)
 
 
 def _any(flags: list[str], span: Span) -> ast.Expr:
     return _or([_name(span, f) for f in flags])
 
 
-def _all(items: list[ast.Expr], span: Span) -> ast.Expr:
-    result = items[0]
-    for item in items[1:]:
-        result = ast.Binary(span, "AND", result, item)
-    return result
+def _all(items: list[ast.Expr]) -> ast.Expr:
+    return _balanced("AND", items)

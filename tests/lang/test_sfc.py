@@ -242,3 +242,13 @@ def test_an_online_change_keeps_the_chart_where_it_was():
     transfer(old, new)
     new.scan(200_000)
     assert (new.read("S2.X"), new.read("S0.X")) == (False, True)  # S2 was active: the chart went on
+
+
+def test_a_step_with_three_hundred_transitions_in_and_out_compiles():
+    n = 300
+    body = "INITIAL_STEP S0: END_STEP\nSTEP Fault: END_STEP\n"
+    body += "".join(f"STEP S{k}: END_STEP\n" for k in range(1, n + 1))
+    body += "".join(f"TRANSITION FROM S0 TO S{k} := sel = {k}; END_TRANSITION\n" for k in range(1, n + 1))
+    body += "".join(f"TRANSITION FROM S{k} TO Fault := TRUE; END_TRANSITION\n" for k in range(1, n + 1))
+    rows = trace(chart(body, "sel : INT := 250;"), ["S250.X", "Fault.X", "S1.X"], 2)
+    assert rows == [(True, False, False), (False, True, False)]
