@@ -82,3 +82,16 @@ def test_the_chart_drives_the_panel_lights_in_lockstep(tmp_path):
         assert 10 <= flashes.count(True) <= 20 and not any(light(plant)[0::2])
     finally:
         bench.runtime.close()
+
+
+def test_the_docs_show_what_the_scenario_prints(run_plclab):
+    text = (REPO / "docs" / "st-language.md").read_text()
+    command = (
+        "plclab exec ladder_programs/traffic_light_sfc.st "
+        "--script ladder_programs/exercises/traffic_light_sfc.json --json"
+    )
+    after = text[text.index(command) :]
+    shown = after[after.index("```text\n") + 8 : after.index("\n```", after.index("```text\n"))]
+    result = run_plclab(*command.split()[1:])
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == shown.strip()
