@@ -33,6 +33,17 @@ def codes(body: str, decls: str = DECLS) -> list[str]:
 
 def test_a_clean_chart_has_no_diagnostic():
     assert found(BASE) == []
+    with_indicator = BASE.replace("STEP S1: END_STEP", "STEP S1: b(D, d, go); b(); END_STEP")
+    assert found(with_indicator) == []
+
+
+def test_a_function_blocks_steps_are_its_own():
+    source = (
+        "FUNCTION_BLOCK Seq\nINITIAL_STEP Idle: END_STEP\nEND_FUNCTION_BLOCK\n"
+        "PROGRAM P\nVAR s : Seq; b : BOOL; END_VAR\ns();\nb := s.Idle.X;\nEND_PROGRAM\n"
+    )
+    diags = diagnose({"p.st": source}, LIBRARY)
+    assert [(d.code, d.line) for d in diags] == [("E019", 7)]
 
 
 @pytest.mark.parametrize(
