@@ -100,6 +100,31 @@ def statement(s: ast.Stmt, depth: int) -> list[str]:
     return [f"{pad};"]
 
 
+def chart(sfc: ast.Sfc) -> list[str]:
+    """A chart in the textual form the parser reads (IEC 61131-3 annex B): steps, transitions,
+    actions, in that order."""
+    lines = []
+    for step in sfc.steps:
+        assocs = []
+        for a in step.actions:
+            extra = [expr(a.duration)] if a.duration is not None else []
+            extra += [a.indicator] if a.indicator is not None else []
+            assocs.append(f"{a.action}({', '.join([a.qualifier, *extra])});")
+        lines.append(f"{'INITIAL_STEP' if step.initial else 'STEP'} {step.name}: {' '.join(assocs)} END_STEP")
+    for t in sfc.transitions:
+        head = "TRANSITION" + (f" {t.name}" if t.name else "")
+        head += f" (PRIORITY := {t.priority})" if t.priority is not None else ""
+        steps = [names[0] if len(names) == 1 else f"({', '.join(names)})" for names in (t.sources, t.targets)]
+        head += f" FROM {steps[0]} TO {steps[1]}"
+        if t.condition is not None:
+            lines.append(f"{head} := {expr(t.condition)}; END_TRANSITION")
+        else:
+            lines += [f"{head} :", *statements(t.body, 1), "END_TRANSITION"]
+    for a in sfc.actions:
+        lines += [f"ACTION {a.name}:", *statements(a.body, 1), "END_ACTION"]
+    return lines
+
+
 def type_spec(spec: ast.TypeSpec) -> str:
     if isinstance(spec, ast.NamedType):
         return spec.name
@@ -156,7 +181,8 @@ def unit(u: ast.Unit) -> str:
         lines += ["END_TYPE", ""]
     for pou in u.pous:
         result = f" : {type_spec(pou.return_type)}" if pou.return_type is not None else ""
-        lines += [f"{pou.kind} {pou.name}{result}", *sections(pou.sections), *statements(pou.body, 0)]
+        body = chart(pou.sfc) if pou.sfc is not None else statements(pou.body, 0)
+        lines += [f"{pou.kind} {pou.name}{result}", *sections(pou.sections), *body]
         lines += [f"END_{pou.kind}", ""]
     for conf in u.configurations:
         lines += [f"CONFIGURATION {conf.name}", *sections(conf.globals, 1)]

@@ -6,7 +6,10 @@ import json
 
 import pytest
 
+from plc_runtime.lang import st_text
 from plc_runtime.lang.compiler import diagnose
+from plc_runtime.lang.diagnostics import Diagnostics
+from plc_runtime.lang.parser import parse
 from plc_runtime.stdlib import LIBRARY
 from tests.conftest import REPO
 
@@ -173,3 +176,15 @@ def test_the_documented_example_compiles_and_runs():
     plc.scan(0)
     plc.scan(100_000)
     assert (plc.read("Fill.X"), plc.read("Valve"), plc.read("Lamp"), plc.read("n")) == (True, True, True, 1)
+
+
+def test_a_chart_written_back_as_text_reads_back_the_same():
+    source = (REPO / "ladder_programs" / "traffic_light_sfc.st").read_text()
+    source = source.replace("Granted(P1);", "Granted(P1); Walk(L, T#9s, Request);")
+    diags = Diagnostics()
+    once = st_text.unit(parse(source, "a.st", diags))
+    twice = st_text.unit(parse(once, "b.st", diags))
+    assert not diags and once == twice
+    assert "TRANSITION ASKED (PRIORITY := 1) FROM CARSGO TO CARSSLOW :" in once
+    assert "STEP CROSSING: RED(N); WALK(N); GRANTED(P1); WALK(L, T#9s, REQUEST); END_STEP" in once
+    assert diagnose({"b.st": once}, LIBRARY) == []
