@@ -106,10 +106,10 @@ def chart(sfc: ast.Sfc) -> list[str]:
     lines = []
     for step in sfc.steps:
         assocs = []
-        for a in step.actions:
-            extra = [expr(a.duration)] if a.duration is not None else []
-            extra += [a.indicator] if a.indicator is not None else []
-            assocs.append(f"{a.action}({', '.join([a.qualifier, *extra])});")
+        for assoc in step.actions:
+            extra = [expr(assoc.duration)] if assoc.duration is not None else []
+            extra += [assoc.indicator] if assoc.indicator is not None else []
+            assocs.append(f"{assoc.action}({', '.join([assoc.qualifier, *extra])});")
         lines.append(f"{'INITIAL_STEP' if step.initial else 'STEP'} {step.name}: {' '.join(assocs)} END_STEP")
     for t in sfc.transitions:
         head = "TRANSITION" + (f" {t.name}" if t.name else "")
