@@ -25,6 +25,7 @@ from plc_runtime.lang.lexer import parse_duration
 from plc_runtime.lang.library import ScanClock
 from plc_runtime.lang.model import Location, PouInfo, TaskInfo, Var
 from plc_runtime.lang.rtlib import PlcFault
+from plc_runtime.lang.sfc import CHART_BLOCKS
 from plc_runtime.lang.types import (
     DATES,
     ArrayT,
@@ -406,6 +407,8 @@ def _entries(path: str, t: Type, var: Var, section: str, symbol: str | None = No
     if isinstance(t, ArrayT):
         yield from _array_entries(path, t, t.dims, [], var, section, symbol)
     elif isinstance(t, StructT | FbT):
+        if isinstance(t, FbT) and t.cls in CHART_BLOCKS:  # a chart restarts at its initial step
+            var = replace(var, retain=False)
         own = t.symbols if isinstance(t, FbT) else {}
         for name, ft in _members(t).items():
             yield from _entries(f"{path}.{name}", ft, var, section, own.get(name, symbol))

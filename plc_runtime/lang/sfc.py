@@ -31,7 +31,15 @@ from plc_runtime.lang.model import Var
 from plc_runtime.lang.parser import QUALIFIERS, TIMED_QUALIFIERS
 from plc_runtime.lang.types import BOOL, TIME, FbT
 
-__all__ = ["NAMESPACE", "QUALIFIERS", "TIMED_QUALIFIERS", "ActionControl", "StepBlock", "lower"]
+__all__ = [
+    "CHART_BLOCKS",
+    "NAMESPACE",
+    "QUALIFIERS",
+    "TIMED_QUALIFIERS",
+    "ActionControl",
+    "StepBlock",
+    "lower",
+]
 
 
 class StepBlock:
@@ -180,6 +188,8 @@ ACTION = FbT(
     ActionControl,
 )
 PULSED = ("P", "P1")  # qualifiers whose input is the steps' activation, not their activity
+# The blocks a chart is made of: never RETAIN, also inside a RETAIN function block instance.
+CHART_BLOCKS = (StepBlock, InitialStepBlock, ActionControl)
 # The names the generated module finds the blocks under (codegen.library_name of each type).
 NAMESPACE = {f"lib_{t.name}": t.cls for t in (STEP, INITIAL_STEP, ACTION)}
 # What the chart sets itself: a program reads these (`S1.X`, `A1.Q`) and writes none of them.

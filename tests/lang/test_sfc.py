@@ -252,3 +252,28 @@ def test_a_step_with_three_hundred_transitions_in_and_out_compiles():
     body += "".join(f"TRANSITION FROM S{k} TO Fault := TRUE; END_TRANSITION\n" for k in range(1, n + 1))
     rows = trace(chart(body, "sel : INT := 250;"), ["S250.X", "Fault.X", "S1.X"], 2)
     assert rows == [(True, False, False), (False, True, False)]
+
+
+def test_the_chart_of_a_retain_function_block_instance_restarts_too():
+    source = """
+FUNCTION_BLOCK Seq
+VAR count : INT; END_VAR
+INITIAL_STEP Idle: Tally(N); END_STEP
+STEP Busy: END_STEP
+TRANSITION FROM Idle TO Busy := count >= 2; END_TRANSITION
+ACTION Tally: count := count + 1; END_ACTION
+END_FUNCTION_BLOCK
+PROGRAM P
+VAR RETAIN s : Seq; END_VAR
+s();
+END_PROGRAM
+"""
+    plc = instance(source)
+    for k in range(4):
+        plc.scan(k * 100_000)
+    assert plc.read("s.Busy.X") is True
+    saved = retain.snapshot_of(plc)
+    assert set(saved.values) == {"S.COUNT"}
+    again = instance(source)
+    assert retain.restore(again, {k: v for k, (_, v) in saved.values.items()}) == []
+    assert (again.read("s.count"), again.read("s.Idle.X"), again.read("s.Busy.X")) == (3, True, False)
