@@ -13,18 +13,22 @@ from dataclasses import dataclass
 from pathlib import PurePath
 from types import CodeType
 
-from plc_runtime.lang import ast, ladder, plcopen
+from plc_runtime.lang import ast, il, ladder, plcopen
 from plc_runtime.lang.check import check
 from plc_runtime.lang.codegen import class_name, function_name, generate, library_name
 from plc_runtime.lang.diagnostics import CompileError, Diagnostic, Diagnostics, Span
 from plc_runtime.lang.model import CheckedProject
-from plc_runtime.lang.parser import parse
 from plc_runtime.lang.rtlib import NAMESPACE, Watchdog
 
 FrontEnd = Callable[[str, str, Diagnostics], ast.Unit]
 # Source parsers by file suffix (ladder text, PLCopen XML); a file with an unknown suffix is read as
-# Structured Text.
-FRONT_ENDS: dict[str, FrontEnd] = {".st": parse, ".ld": ladder.parse, ".xml": plcopen.parse}
+# Structured Text. A POU of a .st or .il file may have an IL body (lang/il.py).
+FRONT_ENDS: dict[str, FrontEnd] = {
+    ".st": il.parse,
+    ".il": il.parse,
+    ".ld": ladder.parse,
+    ".xml": plcopen.parse,
+}
 
 
 @dataclass
@@ -53,7 +57,7 @@ def analyse(
     diags = Diagnostics(strict=strict)
     units = []
     for path, text in sources.items():
-        front_end = FRONT_ENDS.get(PurePath(path).suffix.lower(), parse)
+        front_end = FRONT_ENDS.get(PurePath(path).suffix.lower(), il.parse)
         try:
             units.append(front_end(text, path, diags))
         except Exception as exc:  # noqa: BLE001 - reported as a located internal error
@@ -64,6 +68,7 @@ def analyse(
             )
     try:
         ladder.lower(units, library, diags)  # ladder boxes need every file's block signatures
+        il.lower(units, library, diags)  # and IL's positional CAL arguments
         project = check(units, library, diags)
     except Exception as exc:  # noqa: BLE001
         first = next(iter(sources), "<input>")

@@ -6,7 +6,7 @@ whatever the precedence; names keep their spelling, literals their type.
 
 from __future__ import annotations
 
-from plc_runtime.lang import ast
+from plc_runtime.lang import ast, il
 from plc_runtime.lang.values import format_date, format_time
 
 INDENT = "    "
@@ -156,7 +156,10 @@ def unit(u: ast.Unit) -> str:
         lines += ["END_TYPE", ""]
     for pou in u.pous:
         result = f" : {type_spec(pou.return_type)}" if pou.return_type is not None else ""
-        lines += [f"{pou.kind} {pou.name}{result}", *sections(pou.sections), *statements(pou.body, 0)]
+        if isinstance(pou, il.IlPou):  # written back as IL, which a .st file may hold
+            lines += [f"{pou.kind} {pou.name}{result}", *sections(il.user_sections(pou)), pou.il.strip("\n")]
+        else:
+            lines += [f"{pou.kind} {pou.name}{result}", *sections(pou.sections), *statements(pou.body, 0)]
         lines += [f"END_{pou.kind}", ""]
     for conf in u.configurations:
         lines += [f"CONFIGURATION {conf.name}", *sections(conf.globals, 1)]

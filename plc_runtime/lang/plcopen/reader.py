@@ -1,9 +1,10 @@
 """PLCopen XML (TC6 v2.01) import: `plc.xml` projects as OpenPLC Editor and Beremiz save them.
 
 The file becomes the same AST as ST: data types, POUs (interface and body), global variables,
-configurations, resources and tasks. ST bodies go through the ST parser; LD and FBD bodies are
-graphs of contacts, coils, blocks and variables joined by connections, lowered to ST statements
-by `graph.py`. Positions in errors are the XML element's line and column.
+configurations, resources and tasks. ST bodies go through the ST parser, IL bodies through
+lang/il.py; LD and FBD bodies are graphs of contacts, coils, blocks and variables joined by
+connections, lowered to ST statements by `graph.py`. Positions in errors are the XML element's
+line and column.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 
-from plc_runtime.lang import ast
+from plc_runtime.lang import ast, il
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import ParseError, Parser
@@ -187,8 +188,11 @@ class _Reader:
             pou.body = self.statements(lang.content(), lang.span)
         elif lang.tag in ("LD", "FBD"):
             pou.body = Graph(self.expr, self.diags, pou, lang).statements()
+        elif lang.tag == "IL":
+            return il.read_body(pou, lang.content(), lang.span, self.path, self.diags)
         else:
-            self.diags.error(lang.span, f"{lang.tag} bodies are not supported (ST, LD and FBD are)", "E120")
+            message = f"{lang.tag} bodies are not supported (ST, IL, LD and FBD are)"
+            self.diags.error(lang.span, message, "E120")
         return pou
 
     # ---- configurations -----------------------------------------------------------------------

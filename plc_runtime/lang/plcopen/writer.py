@@ -5,7 +5,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 
-from plc_runtime.lang import ast, ladder, st_text
+from plc_runtime.lang import ast, il, ladder, st_text
 from plc_runtime.lang.plcopen.layout import Signatures, layout
 from plc_runtime.lang.plcopen.tree import NS, POU_KINDS, SECTIONS, XHTML, sub
 from plc_runtime.lang.types import ELEMENTARY
@@ -17,8 +17,8 @@ _POU_TYPES = {kind: name for name, kind in POU_KINDS.items()}
 def export(units: list[ast.Unit], library: Mapping[str, type], name: str = "plclab") -> str:
     """A PLCopen XML project of the units' types, POUs and configurations.
 
-    Ladder POUs get an LD body laid out on a grid (every instruction has a drawing); ST and
-    imported POUs get their statements as an ST body.
+    Ladder POUs get an LD body laid out on a grid (every instruction has a drawing); IL POUs their
+    IL as written; ST and imported POUs get their statements as an ST body.
     """
     ladders = [lp for u in units if isinstance(u, ladder.LadderUnit) for lp in u.ladders]
     sigs = _signatures(units, library)
@@ -149,6 +149,9 @@ def _pou(node: ET.Element, pou: ast.Pou, rungs: list[ladder.Rung] | None, sigs: 
             sections.append(ast.VarSection("VAR_TEMP", False, False, decls, pou.span))
         _sections(interface, sections)
         body.append(drawn.ld)
+    elif isinstance(pou, il.IlPou):
+        _sections(interface, il.user_sections(pou))
+        ET.SubElement(sub(body, "IL"), f"{{{XHTML}}}p").text = pou.il
     else:
         _sections(interface, pou.sections)
         text = "\n".join(st_text.statements(pou.body))
