@@ -74,11 +74,13 @@ class Instruction:
     operands: list[ast.Expr] = field(default_factory=list)  # a function's inputs after the CR
     call: ast.Call | None = None  # CAL's instance with its arguments, or a function's formal call
     name: str = ""  # a jump's label, a function's name, an input operator's parameter
+    spelling: str = ""  # the label or function as written, for messages
 
 
 @dataclass
 class Label:
-    name: str
+    name: str  # upper case, as names are compared
+    spelling: str
     span: Span
 
 
@@ -119,12 +121,22 @@ def parse(source: str, path: str, diags: Diagnostics) -> ast.Unit:
     return unit
 
 
-def starts_il(first: Token, second: Token) -> bool:
-    """Whether a POU body starting with these tokens is IL: MatIEC's rule, a first word that is not
-    a keyword of ST and not a variable being assigned or a block being called (`x :=`, `fb(`, `a.b`,
-    `a[1]`, or a mistake such as `x = 1`) starts IL: an operator and its operand (`LD x`, `LD -1`),
-    one alone (`RET`), or a label (`start:`)."""
+def starts_il(toks: list[Token], k: int) -> bool:
+    """Whether a POU body starting at `toks[k]` is IL: MatIEC's rule, a first word that is not a
+    keyword of ST and not a variable being assigned or a block being called (`x :=`, `fb(...);`,
+    `a.b`, `a[1]`, or a mistake such as `x = 1`) starts IL: an operator and its operand (`LD x`,
+    `LD -1`), one alone (`RET`), a label (`start:`), or a function's formal call with no `;` after
+    it (`LIMIT(MN := 0, IN := x, MX := 9)`)."""
+    first, second = toks[k], toks[min(k + 1, len(toks) - 1)]
     if first.kind != "IDENT":
+        return False
+    if second.kind == "OP" and second.value == "(":
+        depth = 0
+        for j in range(k + 1, len(toks)):
+            depth += {"(": 1, ")": -1}.get(toks[j].value, 0) if toks[j].kind == "OP" else 0
+            if depth == 0:
+                after = toks[min(j + 1, len(toks) - 1)]
+                return not (after.kind == "OP" and after.value == ";")
         return False
     return second.kind != "OP" or second.value in (":", "-", "+")
 
@@ -137,7 +149,7 @@ class _FileParser(Parser):
     def pou(self) -> ast.Pou:
         start = self.pos
         pou, end = self.pou_head()
-        if not starts_il(self.tok, self.peek()):
+        if not starts_il(self.toks, self.pos):
             self.pos = start  # an ST (or SFC) body: read as the ST parser reads it
             return super().pou()
         first = self.pos
@@ -188,7 +200,7 @@ class _Reader:
             tok = self.toks[self.pos]
             nxt = self.toks[self.pos + 1] if self.pos + 1 < len(self.toks) else None
             if tok.kind == "IDENT" and nxt is not None and nxt.kind == "OP" and nxt.value == ":":
-                out.append(Label(tok.value, tok.span))
+                out.append(Label(tok.value, tok.text, tok.span))
                 self.pos += 2
                 continue
             end = self.instruction_end(self.pos)
@@ -271,7 +283,7 @@ class _Reader:
         if op == "JMP":
             if len(rest) != 1 or rest[0].kind != "IDENT":
                 raise ParseError(rest[0].span, f"{word} needs a label, found '{rest[0].text}'")
-            ins.name = rest[0].value
+            ins.name, ins.spelling = rest[0].value, rest[0].text
             return ins
         if op == "CAL":
             ins.call = self.call(rest, head)
@@ -384,22 +396,22 @@ class _Lowering:
         self.carried: dict[int, ast.TypeSpec | None] = {}  # blocks entered with a CR: its type
 
     def run(self) -> None:
-        label_spans: dict[str, Span] = {}
+        label_spans: dict[str, Label] = {}
         for line in self.pou.code:
             if isinstance(line, Label):
                 if line.name in self.labels:
-                    first = label_spans[line.name]
-                    message = f"label '{line.name}' is already defined (first at line {first.line})"
+                    first = label_spans[line.name].span
+                    message = f"label '{line.spelling}' is already defined (first at line {first.line})"
                     self.diags.error(line.span, message, "E131")
                     continue
                 self.labels[line.name] = len(self.blocks)
-                label_spans[line.name] = line.span
+                label_spans[line.name] = line
                 self.blocks.append([])
             else:
                 self.blocks[-1].append(line)
         for ins in self.instructions():
             if ins.op == "JMP" and ins.name not in self.labels:
-                self.diags.error(ins.span, f"JMP to label '{ins.name}', which is not defined", "E131")
+                self.diags.error(ins.span, f"JMP to label '{ins.spelling}', which is not defined", "E131")
         if len(self.blocks) == 1:
             self.pou.body = self.block(0)
         else:
@@ -415,29 +427,30 @@ class _Lowering:
 
     # ---- control flow ---------------------------------------------------------------------------
 
-    def state_machine(self, label_spans: dict[str, Span]) -> list[ast.Stmt]:
+    def state_machine(self, label_spans: dict[str, Label]) -> list[ast.Stmt]:
         span = self.pou.span
         for k in self.needing():
             self.carried[k] = None
         branches = []
         for k in range(len(self.blocks)):
             branches.append(([ast.CaseLabel(ast.Literal(span, k), None)], self.block(k)))
-        names = {k: name for name, k in self.labels.items()}
+        names = {k: label_spans[name] for name, k in self.labels.items()}
         for k, spec in self.carried.items():
             if spec is None:
                 self.diags.error(
-                    label_spans[names[k]],
-                    f"the current result carried into label '{names[k]}' is of a type that cannot be told "
-                    "from the instructions jumping there: load a value (LD) after the label",
+                    names[k].span,
+                    f"the current result carried into label '{names[k].spelling}' is of a type that cannot "
+                    "be told from the instructions before it: load a value (LD) after the label",
                     "E130",
                 )
-            else:
-                self.hide(self.carrier(k), spec)
+                return []  # its uses would only repeat this error
+            self.hide(self.carrier(k), spec)
         self.hide(_PC, ast.NamedType("DINT", span))
         pc = ast.Name(span, _PC)
         case = ast.Case(span, pc, branches, [])
         # A watchdog fault of a backward jump names the first label's line.
-        loop = ast.While(min(label_spans.values(), key=lambda s: s.line, default=span), _true(span), [case])
+        first = min((label.span for label in label_spans.values()), key=lambda s: s.line, default=span)
+        loop = ast.While(first, _true(span), [case])
         return [ast.Assign(span, pc, ast.Literal(span, 0)), loop]
 
     def needing(self) -> set[int]:
