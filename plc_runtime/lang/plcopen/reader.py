@@ -189,7 +189,8 @@ class _Reader:
         elif lang.tag in ("LD", "FBD"):
             pou.body = Graph(self.expr, self.diags, pou, lang).statements()
         elif lang.tag == "IL":
-            return il.read_body(pou, lang.content(), lang.span, self.path, self.diags)
+            text = lang.child("p") or lang  # its <xhtml:p>, whose lines the positions count
+            return il.read_body(pou, text.text, text.span, self.path, self.diags)
         else:
             message = f"{lang.tag} bodies are not supported (ST, IL, LD and FBD are)"
             self.diags.error(lang.span, message, "E120")
