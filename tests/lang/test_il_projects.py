@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import xml.etree.ElementTree as ET
 
+import pytest
+
 from plc_runtime.lang import plcopen, st_text
 from plc_runtime.lang.compiler import analyse, diagnose
 from plc_runtime.loader import load_files, load_sources
@@ -145,3 +147,19 @@ def test_import_to_st_keeps_the_il_body_and_an_il_file_loads(tmp_path):
     source = tmp_path / "counters.il"
     source.write_text(text)
     assert counts(load_files([source], LIBRARY).instantiate()) == EXPECTED
+
+
+@pytest.mark.timeout(60)
+def test_a_runaway_backward_jump_and_a_fault_name_their_il_lines(run_plclab, tmp_path):
+    loop = tmp_path / "loop.il"
+    loop.write_text(
+        "PROGRAM L\nVAR n : DINT; END_VAR\n  LD 1\n  ST n\nagain:\n"
+        "  LD n\n  ADD 1\n  ST n\n  JMP again\nEND_PROGRAM\n"
+    )
+    result = run_plclab("exec", str(loop), "--cycles", "1", "--budget-ms", "50")
+    assert result.returncode == 1
+    assert f"{loop}:5: fault in L: watchdog" in result.stderr  # the loop's first label
+    div = tmp_path / "div.il"
+    div.write_text("PROGRAM D\nVAR a, b : INT; END_VAR\n  LD 1\n  DIV b\n  ST a\nEND_PROGRAM\n")
+    result = run_plclab("exec", str(div), "--cycles", "1")
+    assert result.stderr.strip() == f"{div}:4: fault in D: integer division by zero"
