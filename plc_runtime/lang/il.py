@@ -57,6 +57,7 @@ _CONDITIONAL = frozenset({"JMP", "CAL", "RET"})  # JMPC, JMPCN, ...
 INPUT_OPERATORS = frozenset({"S1", "R1", "CLK", "CU", "CD", "PV", "IN", "PT"})
 _PLAIN = frozenset({"LD", "ST", "S", "R", "NOT", "JMP", "CAL", "RET", *_BINARY, *INPUT_OPERATORS})
 _LOADS = frozenset({"LD"})
+_SFC_WORDS = frozenset({"INITIAL_STEP", "STEP", "TRANSITION", "ACTION"})  # a chart's body, not IL
 _CONVERSION = re.compile(r"^(?:\w+_)?TO_(\w+)$")
 
 
@@ -126,9 +127,9 @@ def starts_il(toks: list[Token], k: int) -> bool:
     keyword of ST and not a variable being assigned or a block being called (`x :=`, `fb(...);`,
     `a.b`, `a[1]`, or a mistake such as `x = 1`) starts IL: an operator and its operand (`LD x`,
     `LD -1`), one alone (`RET`), a label (`start:`), or a function's formal call with no `;` after
-    it (`LIMIT(MN := 0, IN := x, MX := 9)`)."""
+    it (`LIMIT(MN := 0, IN := x, MX := 9)`). A chart (`INITIAL_STEP`, `STEP`, ...) is not IL."""
     first, second = toks[k], toks[min(k + 1, len(toks) - 1)]
-    if first.kind != "IDENT":
+    if first.kind != "IDENT" or first.value in _SFC_WORDS:
         return False
     if second.kind == "OP" and second.value == "(":
         depth = 0

@@ -5,6 +5,9 @@ from __future__ import annotations
 import pytest
 
 from plc_runtime.lang.compiler import diagnose
+from plc_runtime.lang.diagnostics import Diagnostics
+from plc_runtime.lang.il import starts_il
+from plc_runtime.lang.lexer import tokenize
 from plc_runtime.stdlib import LIBRARY
 from tests.lang.conftest import errors, instance, program, run
 
@@ -258,3 +261,13 @@ def test_st_bodies_are_still_st():
     assert errors(program("x = 1;", "x : INT;"))[0].endswith(
         "expected ':=' for an assignment, found '=' (which compares)"
     )
+
+
+def test_a_chart_body_is_not_taken_for_il():
+    for text, expected in [
+        ("INITIAL_STEP s1:", False),
+        ("STEP s2:", False),
+        ("LD x", True),
+        ("x := 1;", False),
+    ]:
+        assert starts_il(tokenize(text, "t.st", Diagnostics()), 0) is expected, text
