@@ -27,7 +27,7 @@ from plc_runtime.lang import ast, ladder
 from plc_runtime.lang.diagnostics import Diagnostics, Extent, Span
 from plc_runtime.lang.lexer import Token, tokenize
 from plc_runtime.lang.parser import TOP_LEVEL, ParseError, Parser
-from plc_runtime.lang.types import ELEMENTARY
+from plc_runtime.lang.types import ELEMENTARY, common
 
 HIDDEN_PREFIX = "_IL_"
 _PC = f"{HIDDEN_PREFIX}BLOCK"
@@ -56,7 +56,6 @@ _CONDITIONAL = frozenset({"JMP", "CAL", "RET"})  # JMPC, JMPCN, ...
 # The function block input operators: `CU C1` is `CAL C1(CU := CR)`; S and R are too, on an instance.
 INPUT_OPERATORS = frozenset({"S1", "R1", "CLK", "CU", "CD", "PV", "IN", "PT"})
 _PLAIN = frozenset({"LD", "ST", "S", "R", "NOT", "JMP", "CAL", "RET", *_BINARY, *INPUT_OPERATORS})
-_LOADS = frozenset({"LD"})
 _SFC_WORDS = frozenset({"INITIAL_STEP", "STEP", "TRANSITION", "ACTION"})  # a chart's body, not IL
 _CONVERSION = re.compile(r"^(?:\w+_)?TO_(\w+)$")
 
@@ -468,7 +467,7 @@ class _Lowering:
 
     def uses_first(self, k: int, need: set[int]) -> bool:
         for ins in self.blocks[k]:
-            if ins.op in _LOADS or (ins.op == "FUNCTION" and ins.call is not None):
+            if ins.op == "LD" or (ins.op == "FUNCTION" and ins.call is not None):
                 return False
             if ins.op == "JMP" and not ins.cond:
                 return self.labels.get(ins.name, -1) in need
@@ -485,9 +484,8 @@ class _Lowering:
         """Continue at block `k`, carrying the CR if it needs one."""
         out: list[ast.Stmt] = []
         if k in self.carried:
-            cr = self.need(span, "the jump")
-            if self.carried[k] is None:
-                self.carried[k] = _infer(cr, self.types)
+            cr = self.need("the jump")
+            self.carried[k] = _wider(self.carried[k], _infer(cr, self.types))
             out.append(ast.Assign(span, ast.Name(span, self.carrier(k)), copy.deepcopy(cr)))
         out.append(ast.Assign(span, ast.Name(span, _PC), ast.Literal(span, k)))
         return out
@@ -518,14 +516,14 @@ class _Lowering:
 
     # ---- the instructions -----------------------------------------------------------------------
 
-    def need(self, span: Span, what: str) -> ast.Expr:
+    def need(self, what: str) -> ast.Expr:
         if self.cr is None:
             raise _NoResult(self.lost or f"there is no current result for {what}: load a value (LD) first")
         return self.cr
 
     def value(self, ins: Instruction) -> ast.Expr:
         """A fresh copy of the CR for one more use (the checker annotates each node it visits)."""
-        return copy.deepcopy(self.need(ins.span, _written(ins)))
+        return copy.deepcopy(self.need(_written(ins)))
 
     def instruction(self, ins: Instruction) -> bool:
         """Lower one instruction; True when it ends its block (JMP, RET)."""
@@ -542,7 +540,7 @@ class _Lowering:
         elif op in INPUT_OPERATORS:
             self.input(ins, op)
         elif op == "NOT":
-            self.set(_not(ins.span, self.need(ins.span, "NOT")))
+            self.set(_not(ins.span, self.need("NOT")))
         elif op in _BINARY:
             self.binary(ins)
         elif op == ")":
@@ -577,7 +575,7 @@ class _Lowering:
         target = ins.operand
         value = self.value(ins)
         self.out.append(ast.Assign(ins.span, target, _not(ins.span, value) if ins.negate else value))
-        if _root(target) in _names(self.need(ins.span, "ST")):  # the CR read what was just written
+        if _root(target) in _names(self.need("ST")):  # the CR read what was just written
             stored = copy.deepcopy(target)
             self.set(_not(ins.span, stored) if ins.negate else stored)
 
@@ -587,7 +585,7 @@ class _Lowering:
         if self.is_instance(target):  # `R c1`: the block's input operator
             self.input(ins, ins.op)
             return
-        if _root(target) in _names(self.need(ins.span, ins.op)):  # keep the CR, which the write changes
+        if _root(target) in _names(self.need(ins.op)):  # keep the CR, which the write changes
             name = f"{HIDDEN_PREFIX}SR{len(self.hidden)}"
             self.hide(name, ast.NamedType("BOOL", ins.span))
             self.out.append(ast.Assign(ins.span, ast.Name(ins.span, name), self.value(ins)))
@@ -601,7 +599,7 @@ class _Lowering:
         self.call(ins, ast.Call(ins.span, ins.operand, [ast.Arg(param, self.value(ins), False, ins.span)]))
 
     def binary(self, ins: Instruction) -> None:
-        outer = self.need(ins.span, _written(ins))
+        outer = self.need(_written(ins))
         if ins.deferred:
             self.stack.append(_Deferred(ins, outer))
             self.cr = ins.operand
@@ -614,7 +612,7 @@ class _Lowering:
         if not self.stack:
             raise _NoResult("')' closes no parenthesis")
         deferred = self.stack.pop()
-        inner = self.need(ins.span, "')'")
+        inner = self.need("')'")
         self.set(self.combine(deferred.ins, deferred.outer, inner, ins.span))
 
     def combine(self, ins: Instruction, left: ast.Expr, right: ast.Expr, end: Span | None = None) -> ast.Expr:
@@ -629,7 +627,7 @@ class _Lowering:
         if ins.call is not None:  # formal: the arguments are all given, the CR is not one
             self.set(ins.call)
             return
-        first = self.need(ins.span, f"'{ins.name}' (its first input)")
+        first = self.need(f"'{ins.name}' (its first input)")
         callee = ast.Name(ins.span, ins.name)
         rest = [ast.Arg(None, o, False, o.span) for o in ins.operands]
         args = [ast.Arg(None, first, False, ins.span), *rest]
@@ -723,6 +721,14 @@ def _names(e: object) -> set[str]:
     return found
 
 
+def _wider(a: ast.TypeSpec | None, b: ast.TypeSpec | None) -> ast.TypeSpec | None:
+    """The type both widen to, as the checker widens an operation's operands (else the first)."""
+    if isinstance(a, ast.NamedType) and isinstance(b, ast.NamedType):
+        wider = common(ELEMENTARY[a.name], ELEMENTARY[b.name])
+        return ast.NamedType(wider.name, a.span) if wider is not None else a
+    return a or b
+
+
 def _infer(e: ast.Expr, types: Mapping[str, ast.TypeSpec]) -> ast.TypeSpec | None:
     """The type of a CR as far as the POU's declarations tell it (for a hidden variable)."""
     if isinstance(e, ast.Literal):
@@ -745,7 +751,7 @@ def _infer(e: ast.Expr, types: Mapping[str, ast.TypeSpec]) -> ast.TypeSpec | Non
     if isinstance(e, ast.Binary):
         if e.op in _COMPARISONS:
             return ast.NamedType("BOOL", e.span)
-        return _infer(e.left, types) or _infer(e.right, types)
+        return _wider(_infer(e.left, types), _infer(e.right, types))
     if isinstance(e, ast.Call) and isinstance(e.callee, ast.Name):
         m = _CONVERSION.match(e.callee.name)
         if m and m.group(1) in ELEMENTARY:

@@ -115,6 +115,15 @@ END_PROGRAM
 """
 
 
+def test_a_carried_result_has_the_type_of_the_operation_as_the_checker_widens_it():
+    body = "LD p\nJMPC wide\nLD a\nADD 1\nJMP done\nwide: LD a\nADD d\ndone: ST d"
+    for p, expected in [(True, 70005), (False, 6)]:
+        plc = instance(program(body, "a : INT := 5; d : DINT := 70000; p : BOOL;"))
+        plc.write("p", p)
+        plc.scan(0)
+        assert plc.read("d") == expected
+
+
 def test_the_current_result_is_carried_into_a_label_from_each_path():
     plc = instance(COUNTER_IL, "P")
     seen = []
