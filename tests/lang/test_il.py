@@ -195,6 +195,39 @@ def test_cal_of_a_timer_in_each_form(form):
     assert plc.read("et") == 100_000
 
 
+BLOCK_FORMS = {
+    ("R_TRIG", "q"): [
+        "CAL e(CLK := x)",
+        "LD x\nST e.CLK\nCAL e",
+        "CAL e(x)",
+        "LD x\nCLK e",
+    ],
+    ("CTU", "n"): [
+        "CAL e(CU := x, R := FALSE, PV := 2)",
+        "LD x\nST e.CU\nLD 2\nST e.PV\nCAL e",
+        "CAL e(x, FALSE, 2)",
+        "LD 2\nPV e\nLD FALSE\nR e\nLD x\nCU e",
+    ],
+}
+SEEN = {"q": [False, True, False, False, True], "n": [1, 1, 2, 2, 3]}
+
+
+@pytest.mark.parametrize(
+    ("block", "out", "call"), [(*k, c) for k, calls in BLOCK_FORMS.items() for c in calls]
+)
+def test_cal_of_an_edge_and_a_counter_block_in_each_form(block, out, call):
+    read = "LD e.Q\nST q" if block == "R_TRIG" else "LD e.CV\nST n"
+    plc = instance(program(f"{call}\n{read}", f"x, q : BOOL; n : INT; e : {block};"))
+    seen = []
+    for k, x in enumerate(
+        [True, False, True, False, True] if block == "CTU" else [False, True, True, False, True]
+    ):
+        plc.write("x", x)
+        plc.scan(k * 10_000)
+        seen.append(plc.read(out))
+    assert seen == SEEN[out]
+
+
 def test_counter_and_edge_blocks_by_their_input_operators_and_calc():
     decls = "pulse, q, up, load : BOOL; c : CTU; e : R_TRIG; n, hits : INT;"
     body = (
