@@ -147,6 +147,11 @@ def test_import_to_st_keeps_the_il_body_and_an_il_file_loads(tmp_path):
     source = tmp_path / "counters.il"
     source.write_text(text)
     assert counts(load_files([source], LIBRARY).instantiate()) == EXPECTED
+    units, _, diags = analyse({str(source): text}, LIBRARY)  # and from the .il file back to XML
+    assert not diags
+    xml = tmp_path / "back.xml"
+    xml.write_text(plcopen.export(units, LIBRARY))
+    assert "<IL>" in xml.read_text() and counts(load_files([xml], LIBRARY).instantiate()) == EXPECTED
 
 
 @pytest.mark.timeout(60)
