@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
 from plc_runtime.lang.compiler import diagnose
@@ -313,3 +315,14 @@ def test_a_chart_body_is_not_taken_for_il():
         ("x := 1;", False),
     ]:
         assert starts_il(tokenize(text, "t.st", Diagnostics()), 0) is expected, text
+
+
+def test_random_instruction_lists_never_crash_the_compiler():
+    words = ["LD", "LDN", "ST", "S", "R", "AND(", "OR", ")", "NOT", "ADD", "GT", "JMPC", "JMP", "CAL", "RETC"]
+    words += ["IN", "CU", "SQRT", "LIMIT", "l1:", "l2:", "&N", "("]
+    operands = ["a", "p", "t", "t.Q", "1", "2.5", "TRUE", "l1", "l2", "t(IN := p)", "a, 3", "'s'", ""]
+    rng = random.Random(61131)
+    for _ in range(150):
+        lines = [f"{rng.choice(words)} {rng.choice(operands)}" for _ in range(rng.randint(1, 8))]
+        found = diagnose({"t.st": program("\n".join(lines), DECLS + " t : TON;")}, LIBRARY)
+        assert all(d.code != "E999" for d in found), lines
