@@ -156,6 +156,7 @@ class _FileParser(Parser):
         while self.tok.kind != "EOF" and not self.at_kw(end, *TOP_LEVEL):
             self.advance()
         body = self.toks[first : self.pos]
+        text = self.text_between(body[0].span, self.tok.span) if body else ""
         if not self.accept_kw(end):
             self.diags.error(
                 self.tok.span,
@@ -163,16 +164,16 @@ class _FileParser(Parser):
                 f"{'end of file' if self.tok.kind == 'EOF' else repr(self.tok.text)}",
                 "E100",
             )
-        return il_pou(pou, self.text_of(body), read(body, self.path, self.diags))
+        return il_pou(pou, text, read(body, self.path, self.diags))
 
-    def text_of(self, body: list[Token]) -> str:
-        if not body:
-            return ""
-        first, last = body[0].span, body[-1].span
-        lines = self.lines[first.line - 1 : last.line]
-        lines[-1] = lines[-1][: last.col - 1 + len(body[-1].text)]
-        lines[0] = lines[0][first.col - 1 :]
-        return "".join(lines)
+    def text_between(self, first: Span, end: Span) -> str:
+        """The body as written, comments kept: from its first instruction (with the indentation
+        before it) to the END_ keyword."""
+        lines = self.lines[first.line - 1 : end.line]
+        lines[-1] = lines[-1][: end.col - 1]
+        indent = lines[0][: first.col - 1]
+        lines[0] = lines[0][first.col - 1 :] if indent.strip() else lines[0]
+        return "".join(lines).rstrip()
 
 
 def read_body(pou: ast.Pou, text: str, span: Span, path: str, diags: Diagnostics) -> IlPou:

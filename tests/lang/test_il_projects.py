@@ -53,6 +53,7 @@ Store:
 Save:
   ST Cnt
   ST Out
+  (* done *)
 ]]></xhtml:p>
           </IL>
         </body>
@@ -152,6 +153,7 @@ def test_import_to_st_keeps_the_il_body_and_an_il_file_loads(tmp_path):
     xml = tmp_path / "back.xml"
     xml.write_text(plcopen.export(units, LIBRARY))
     assert "<IL>" in xml.read_text() and counts(load_files([xml], LIBRARY).instantiate()) == EXPECTED
+    assert "(* count up, wrapping at Limit *)" in xml.read_text() and "(* done *)" in xml.read_text()
 
 
 @pytest.mark.timeout(60)
