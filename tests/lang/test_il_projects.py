@@ -113,6 +113,13 @@ def test_an_il_error_in_xml_names_the_line_in_the_file():
     assert diag.message == "JMP to label 'Stored', which is not defined"
 
 
+def test_an_st_error_beside_it_names_its_line_too():
+    broken = PROJECT.replace("Count := Counter0.Out;", "Count := nothere;")
+    [diag] = diagnose({"plc.xml": broken}, LIBRARY)
+    assert diag.line == broken[: broken.index("nothere")].count("\n") + 1
+    assert diag.message == "'nothere' is not declared"
+
+
 def test_plclab_exec_runs_the_project_in_a_subprocess(run_plclab, tmp_path):
     xml = tmp_path / "plc.xml"
     xml.write_text(PROJECT)

@@ -184,12 +184,12 @@ class _Reader:
         lang = body.children[0] if body is not None and body.children else None
         if lang is None:
             return pou
+        text = lang.child("p") or lang  # a text body's <xhtml:p>, whose lines the positions count
         if lang.tag == "ST":
-            pou.body = self.statements(lang.content(), lang.span)
+            pou.body = self.statements(text.text, text.span)
         elif lang.tag in ("LD", "FBD"):
             pou.body = Graph(self.expr, self.diags, pou, lang).statements()
         elif lang.tag == "IL":
-            text = lang.child("p") or lang  # its <xhtml:p>, whose lines the positions count
             return il.read_body(pou, text.text, text.span, self.path, self.diags)
         else:
             message = f"{lang.tag} bodies are not supported (ST, IL, LD and FBD are)"
