@@ -246,6 +246,19 @@ def test_counter_and_edge_blocks_by_their_input_operators_and_calc():
     assert (plc.read("n"), plc.read("q")) == (0, False)
 
 
+def test_ld_on_a_down_counter_is_its_load_input_and_on_anything_else_a_load():
+    decls = "go, pulse : BOOL; c : CTD; n : INT;"
+    body = "LD 5\nPV c\nLD go\nLD c\nLD pulse\nCD c\nLD c.CV\nST n"
+    plc = instance(program(body, decls))
+    plc.write("go", True)
+    plc.scan(0)  # `LD c` with the CR TRUE loads PV into CV
+    assert plc.read("n") == 5
+    plc.write("go", False)
+    plc.write("pulse", True)
+    plc.scan(10_000)  # then CD counts down
+    assert plc.read("n") == 4
+
+
 def test_set_and_reset_operators_on_an_sr_block_and_calcn():
     decls = "s1, r1, q : BOOL; latch : SR; t : TON;"
     body = "LD s1\nS1 latch\nLD r1\nR latch\nLD latch.Q1\nST q\nLD q\nCALCN t(IN := FALSE)"
