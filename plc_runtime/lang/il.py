@@ -53,8 +53,8 @@ _BINARY = {
 _COMPARISONS = frozenset({">", ">=", "=", "<>", "<=", "<"})
 _NEGATABLE = frozenset({"LD", "ST", "AND", "&", "OR", "XOR"})  # LDN, STN, ANDN, &N, ORN, XORN
 _CONDITIONAL = frozenset({"JMP", "CAL", "RET"})  # JMPC, JMPCN, ...
-# The function block input operators: `CU C1` is `CAL C1(CU := CR)`; S, R and LD are too, on an
-# instance of a block with that input (R of CTU, LD of CTD).
+# The function block input operators: `CU C1` is `CAL C1(CU := CR)`; S and R are too on a block
+# instance, and LD on an instance of a block with an LD input (CTD, CTUD).
 INPUT_OPERATORS = frozenset({"S1", "R1", "CLK", "CU", "CD", "PV", "IN", "PT"})
 _PLAIN = frozenset({"LD", "ST", "S", "R", "NOT", "JMP", "CAL", "RET", *_BINARY, *INPUT_OPERATORS})
 _SFC_WORDS = frozenset({"INITIAL_STEP", "STEP", "TRANSITION", "ACTION"})  # a chart's body, not IL
@@ -586,7 +586,7 @@ class _Lowering:
     def set_reset(self, ins: Instruction) -> None:
         assert ins.operand is not None
         target = ins.operand
-        if self.is_instance(target, ins.op):  # `R c1`: the block's input operator
+        if self.is_instance(target):  # `R c1`: the block's input operator (the checker knows R)
             self.input(ins, ins.op)
             return
         if _root(target) in _names(self.need(ins.op)):  # keep the CR, which the write changes
@@ -680,11 +680,11 @@ class _Lowering:
         self.cr, self.lost = None, "no instruction after JMP runs: put a label before it"
         return True
 
-    def is_instance(self, target: ast.Expr | None, param: str) -> bool:
-        """Whether `target` is a block instance with the input `param` (`R c1`, `LD down`)."""
+    def is_instance(self, target: ast.Expr | None, param: str = "") -> bool:
+        """Whether `target` is a block instance (with the input `param`, if given: `LD down`)."""
         spec = self.types.get(target.name) if isinstance(target, ast.Name) else None
         sig = self.sigs.get(spec.name) if isinstance(spec, ast.NamedType) else None
-        return sig is not None and any(name == param for name, _ in sig.inputs)
+        return sig is not None and (not param or any(name == param for name, _ in sig.inputs))
 
     def hide(self, name: str, spec: ast.TypeSpec) -> None:
         self.hidden.append(ast.VarDecl(name, spec, None, None, self.pou.span))

@@ -292,6 +292,7 @@ def test_comments_labels_and_case_do_not_matter():
         ("LD 1\nADD 2 3", "6:7: expected the end of the ADD instruction, found '3'"),
         ("LD 1\nNOSUCH 2\nST x", "6:1: unknown function 'NOSUCH'"),
         ("LD p\nADD 1\nST x", "6:1: '+' needs numeric operands"),
+        ("LD p\nS t", "6:1: TON has no input 'S'"),
         ("LD t.Q\nCAL t\nST p", "7:1: the current result read what the call at line 6 changed"),
         ("LD 1\nJMP l\nLD 2\nl: ADD 1\nST x", "8:1: the current result carried into label 'l'"),
         ("JMP l\nl: ST x", "5:1: there is no current result for the jump"),
