@@ -9,41 +9,57 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import json
 import math
 import signal
 import sys
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from plant_sim.cli import parse_sets
 from plant_sim.config import ConfigError
 from plant_sim.device import Device as PlantDevice
+from plant_sim.iomap import RegisterTable
 from plant_sim.iomodule import RegisterIO
+from plant_sim.panel import PanelDevice, PanelIOModule
 from plant_sim.plant import Plant
 from plc_runtime.commands.sweep import SweepError, run_sweep
 from plc_runtime.engine.deploys import DeployStore
-from plc_runtime.engine.events import DeployFinished, DeviceChanged, Faulted, RetainProblems, RuntimeEvent
+from plc_runtime.engine.events import (
+    DeployFinished,
+    DeviceChanged,
+    Fault,
+    Faulted,
+    RetainProblems,
+    RuntimeEvent,
+)
 from plc_runtime.engine.runtime import Runtime, State
 from plc_runtime.engine.watch import FileWatcher
-from plc_runtime.io.setup import lockstep, realtime
+from plc_runtime.io.setup import CompiledProgram, lockstep, realtime
 from plc_runtime.lang.diagnostics import CompileError
-from plc_runtime.loader import UnknownVariable
+from plc_runtime.loader import UnknownVariable, load_sources, read_sources
 from plc_runtime.project import Project, ProjectError, load_project
 from plc_runtime.sim_events import (
     Action,
     Event,
     Events,
     EventsError,
+    Exercise,
     PushCart,
     PushRod,
+    Result,
     SetVariables,
+    WriteRig,
+    evaluate,
     load_events,
 )
 
 Closer = Callable[[], None]
 FROZEN_S = 1.0  # the tag server stops answering when the scan has not published for this long
+RIG_PREFIX = "rig."  # a traced name that reads the rig's point (rig.motor), not a program variable
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -72,7 +88,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "its positions), u_volts, setpoint, event, then the --trace variables.",
     )
     sim.add_argument("--project", type=Path, required=True, metavar="FILE", help="project file (.toml)")
-    sim.add_argument("--duration", type=float, required=True, metavar="S", help="simulated seconds")
+    sim.add_argument(
+        "--duration", type=float, metavar="S", help="simulated seconds (an exercise file: its duration_s)"
+    )
     sim.add_argument("--theta0-deg", type=float, metavar="D", help="initial rod angle (0 upright)")
     sim.add_argument(
         "--csv", type=Path, metavar="OUT", help="write the trajectory, one row per I/O-task scan"
@@ -81,8 +99,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--events",
         type=Path,
         metavar="FILE",
-        help="scripted rod pushes, cart pushes and variable writes at simulated times (.json or .toml, "
-        "docs/engine.md)",
+        help="scripted rod pushes, cart pushes, rig and variable writes at simulated times (.json or "
+        ".toml, docs/engine.md); an exercise file also grades the run (docs/exercises.md)",
+    )
+    sim.add_argument(
+        "--json", action="store_true", help="print an exercise's grades as JSON instead of text lines"
     )
     sim.add_argument(
         "--set",
@@ -96,7 +117,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--trace",
         metavar="A,B.C",
         default="",
-        help="program variables recorded as further CSV columns and plotted (comma-separated)",
+        help="program variables (or the rig's points as rig.NAME) recorded as further CSV columns and "
+        "plotted (comma-separated)",
     )
     sim.add_argument(
         "--plot",
@@ -117,8 +139,98 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sim.set_defaults(handler=run_sim)
 
 
+@dataclass
+class Run:
+    """One lockstep run: the trajectory (header, one row per I/O-task scan), how it ended, its grades."""
+
+    header: list[str]
+    rows: list[tuple]
+    state: State
+    fault: str | None  # the fault's sentence, with the file and line of its POU where known
+    final: str  # the rig's positions (or the panel's outputs) at the end
+    results: list[Result]  # the exercise's checks, empty without an exercise
+
+
+def play(project: Project, script: Events, duration_s: float, overrides: dict, traced: list[str],
+         compiled: CompiledProgram | None = None) -> Run:  # fmt: skip
+    """Run the project's program against its rig for `duration_s` with the script's events, recording
+    `traced` (program variables, or the rig's points as rig.NAME) and the exercise's signals.
+
+    ProjectError, CompileError or EventsError (a name the program or the rig lacks) before it runs."""
+    bench = lockstep(project, overrides, compiled)
+    runtime, device = bench.runtime, bench.plant
+    exercise = script.exercise
+    names = list(dict.fromkeys([*(exercise.signals() if exercise else ()), *traced]))
+    try:
+        readers = [_reader(name, runtime, device, script.path) for name in names]
+        setpoint = project.sim.setpoint
+        read_setpoint: Callable[[], Any] = lambda: ""  # noqa: E731
+        if setpoint is not None and isinstance(device, PlantDevice):
+            try:
+                read_setpoint = runtime.getter(setpoint)  # resolved once
+            except UnknownVariable as exc:
+                raise ProjectError(f"{project.path}: sim.setpoint: {exc}") from None
+        end_us = runtime.status()["time_us"] + round(duration_s * 1e6)
+        schedule = _schedule(script, runtime, device, end_us, duration_s)
+    except BaseException:
+        runtime.close()
+        raise
+    start_us = runtime.status()["time_us"]
+    rows: list[tuple] = []
+    plant = device.plant if isinstance(device, PlantDevice) else None
+
+    def record(time_us: int) -> None:
+        happened = "; ".join(str(e.action) for e in schedule.get(time_us, ()))
+        rig = (*plant.trace_values(), plant.volts, read_setpoint()) if plant is not None else ()
+        rows.append(((time_us - start_us) / 1e6, *rig, happened, *(read() for read in readers)))
+
+    runtime.start()
+    try:
+        for at_us, events in schedule.items():
+            runtime.run_for((at_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
+            for event in events:
+                _apply(event.action, runtime, device.io)
+        runtime.run_for((end_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
+        state, fault = runtime.state, runtime.fault
+    finally:
+        runtime.close()
+    rig_columns = [*plant.trace_columns, "u_volts", "setpoint"] if plant is not None else []
+    header = ["time_s", *rig_columns, "event", *names]
+    results: list[Result] = []
+    if exercise is not None:
+        first = len(header) - len(names)
+        columns = {name: [row[first + i] for row in rows] for i, name in enumerate(names)}
+        results = evaluate(exercise, [row[0] for row in rows], columns)
+    where = _fault_where(fault, compiled) if fault is not None else None
+    final = _final(plant) if plant is not None else _panel_final(device)
+    return Run(header, rows, state, where, final, results)
+
+
+def _reader(name: str, runtime: Runtime, device: PlantDevice | PanelDevice, path: Path) -> Callable[[], Any]:
+    """How a traced name is read after each scan: a program variable, or rig.NAME the rig's point."""
+    if name.startswith(RIG_PREFIX):
+        point = name[len(RIG_PREFIX) :]
+        if point not in {p.name for p in device.io.map.points}:
+            raise EventsError(
+                f"{path}: {name}: the rig has no point {point!r} (plclab plant --rig ... --print-map)"
+            )
+        return lambda: device.io.read_value(point)
+    try:
+        return runtime.getter(name)
+    except UnknownVariable as exc:
+        raise EventsError(f"{path}: {name}: {exc}") from None
+
+
+def _fault_where(fault: Fault, compiled: CompiledProgram | None) -> str:
+    """The fault's sentence, led by file:line of its POU when the compiled program is at hand."""
+    pou = compiled.app.project.pous.get(fault.pou.upper()) if compiled is not None else None
+    if pou is None or not fault.line:
+        return str(fault)
+    return f"{pou.span.path}:{fault.line}: {fault}"
+
+
 def run_sim(args: argparse.Namespace) -> int:
-    if not args.duration > 0:
+    if args.duration is not None and not args.duration > 0:
         print("plclab sim: --duration must be greater than 0", file=sys.stderr)
         return 2
     if args.sweep:
@@ -128,100 +240,100 @@ def run_sim(args: argparse.Namespace) -> int:
     except ConfigError as err:
         print(f"plclab sim: {err}", file=sys.stderr)
         return 2
+    try:
+        script = load_events(args.events) if args.events is not None else Events(Path(), ())
+    except EventsError as err:
+        print(err, file=sys.stderr)
+        return 2
+    exercise = script.exercise
+    duration = args.duration if args.duration is not None else exercise.duration_s if exercise else None
+    if duration is None:
+        print(
+            "plclab sim: --duration S is needed (an exercise file gives its own duration_s)", file=sys.stderr
+        )
+        return 2
+    if args.json and exercise is None:
+        print("plclab sim: --json prints an exercise's grades; give --events EXERCISE.toml", file=sys.stderr)
+        return 2
+    plant_overrides = {k: dict(v) for k, v in (exercise.plant if exercise else {}).items()}
+    for section, values in overrides.items():
+        plant_overrides.setdefault(section, {}).update(values)
     if args.theta0_deg is not None:
-        overrides.setdefault("initial", {})["theta0_deg"] = args.theta0_deg
+        plant_overrides.setdefault("initial", {})["theta0_deg"] = args.theta0_deg
+    traced = [name.strip() for name in args.trace.split(",") if name.strip()]
     try:
         project = load_project(args.project)
-        script = load_events(args.events) if args.events is not None else Events(Path(), ())
-        bench = lockstep(project, overrides)
+        sources = read_sources(project.programs)
+        compiled = CompiledProgram(sources, load_sources(sources))
+        run = play(project, script, duration, plant_overrides, traced, compiled)
     except (ProjectError, EventsError) as err:
         print(err, file=sys.stderr)
         return 2
     except CompileError as err:
         print(err, file=sys.stderr)
         return 1
-    if not isinstance(bench.plant, PlantDevice):
-        print(
-            f"{project.path}: plclab sim records a cart and rod; rig {project.sim.rig} has none "
-            "(its lockstep runs are the exercise's graded scenarios, docs/tutorial.md)",
-            file=sys.stderr,
-        )
-        return 2
-    runtime, plant = bench.runtime, bench.plant.plant
-    setpoint = project.sim.setpoint
-    if setpoint is not None:
-        try:
-            runtime.read(setpoint)
-        except UnknownVariable as exc:
-            print(f"{project.path}: sim.setpoint: {exc}", file=sys.stderr)
-            return 2
-    traced = [name.strip() for name in args.trace.split(",") if name.strip()]
-    for name in traced:
-        try:
-            runtime.read(name)
-        except UnknownVariable as exc:
-            print(f"plclab sim: --trace {name}: {exc}", file=sys.stderr)
-            return 2
-    end_us = runtime.status()["time_us"] + round(args.duration * 1e6)
-    try:
-        pushes = bench.plant.config.spec.family == "cart_pendulum"
-        schedule = _schedule(script, runtime, end_us, args.duration, pushes)
-    except EventsError as err:
-        print(err, file=sys.stderr)
-        return 2
-    rows: list[tuple] = []
-    read_setpoint = runtime.getter(setpoint) if setpoint is not None else lambda: ""  # resolved once
-
-    def record(time_us: int) -> None:
-        sp = read_setpoint()
-        happened = "; ".join(str(e.action) for e in schedule.get(time_us, ()))
-        rows.append(
-            (
-                time_us / 1e6,
-                *plant.trace_values(),
-                plant.volts,
-                sp,
-                happened,
-                *(runtime.read(n) for n in traced),
-            )
-        )
-
-    runtime.start()
-    try:
-        for at_us, events in schedule.items():
-            runtime.run_for((at_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
-            for event in events:
-                _apply(event.action, runtime, bench.plant.io)
-        runtime.run_for((end_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
-        state = runtime.state
-    finally:
-        runtime.close()
-    header = ["time_s", *plant.trace_columns, "u_volts", "setpoint", "event", *traced]
     if args.csv is not None:
         try:
             with open(args.csv, "w", newline="", encoding="utf-8") as f:
                 writer = csv.writer(f)
-                writer.writerow(header)
-                writer.writerows(rows)
+                writer.writerow(run.header)
+                writer.writerows(run.rows)
         except OSError as exc:
             print(f"plclab sim: cannot write {args.csv}: {exc.strerror or exc}", file=sys.stderr)
             return 1
     if args.plot is not None:
-        problem = _plot(args.plot, header, rows, f"{project.name} on rig {project.sim.rig}")
+        problem = _plot(args.plot, run.header, run.rows, f"{project.name} on rig {project.sim.rig}")
         if problem:
             print(f"plclab sim: {problem}", file=sys.stderr)
             return 1
-    print(
-        f"sim: {args.duration:g} s of {project.name} on rig {project.sim.rig}; final {_final(plant)}; "
-        f"PLC {state.value}"
+    summary = (
+        f"sim: {duration:g} s of {project.name} on rig {project.sim.rig}; final {run.final}; "
+        f"PLC {run.state.value}"
         + (f"; {len(script.events)} events" if script.events else "")
-        + (f" ({args.csv}: {len(rows)} rows)" if args.csv else "")
+        + (f" ({args.csv}: {len(run.rows)} rows)" if args.csv else "")
         + (f" ({args.plot})" if args.plot else "")
     )
-    if state is State.FAULT:
-        print(str(runtime.fault), file=sys.stderr)
+    if args.json:
+        assert exercise is not None
+        print(json.dumps(grades_json(exercise, run), indent=2))
+    else:
+        print(summary)
+        for result in run.results:
+            print(_result_line(result))
+        if run.results:
+            print(f"{exercise.title if exercise else ''}: {sum(r.passed for r in run.results)} of "
+                  f"{len(run.results)} criteria passed")  # fmt: skip
+    if run.fault is not None:
+        print(run.fault, file=sys.stderr)
         return 1
     return 0
+
+
+def grades_json(exercise: Exercise, run: Run) -> dict[str, Any]:
+    """`plclab sim --json`: the exercise, how the run ended, each criterion with its value and pass."""
+    return {
+        "exercise": exercise.title,
+        "state": run.state.value,
+        "fault": run.fault,
+        "checks": [r.as_json() for r in run.results],
+        "passed": sum(r.passed for r in run.results),
+        "total": len(run.results),
+    }
+
+
+def _result_line(result: Result) -> str:
+    value = "no value" if result.value is None else f"{result.value:.6g}"
+    c = result.check
+    return (
+        f"{'PASS' if result.passed else 'FAIL'} {c.name}: {c} = {value} (pass: {c.bounds()}); {c.description}"
+    )
+
+
+def _panel_final(device: PlantDevice | PanelDevice) -> str:
+    """The panel's outputs lit at the end, as the summary line gives them."""
+    assert isinstance(device, PanelDevice)
+    lit = [name for name, on in device.plant.outputs.items() if on]
+    return "outputs on: " + (", ".join(lit) or "none")
 
 
 def _plot(path: Path, header: list[str], rows: list[tuple], title: str) -> str | None:
@@ -268,9 +380,12 @@ def _final(plant: Any) -> str:
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
-    if args.events is not None or args.theta0_deg is not None or args.set or args.trace:
-        print("plclab sim: --sweep runs without --events, --theta0-deg, --set and --trace "
+    if args.events is not None or args.theta0_deg is not None or args.set or args.trace or args.json:
+        print("plclab sim: --sweep runs without --events, --theta0-deg, --set, --trace and --json "
               "(sweep theta0_deg instead)", file=sys.stderr)  # fmt: skip
+        return 2
+    if args.duration is None:
+        print("plclab sim: --sweep needs --duration S", file=sys.stderr)
         return 2
     try:
         project = load_project(args.project)
@@ -290,7 +405,7 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
 
 def _schedule(
-    script: Events, runtime: Runtime, end_us: int, duration_s: float, pushes: bool = True
+    script: Events, runtime: Runtime, device: PlantDevice | PanelDevice, end_us: int, duration_s: float
 ) -> dict[int, list[Event]]:
     """The events by the time of the I/O-task scan they happen at: the first at or after their time.
 
@@ -299,6 +414,8 @@ def _schedule(
     status = runtime.status()
     interval = status["tasks"][status["io_task"]]["interval_us"]
     start = status["time_us"]
+    pushes = isinstance(device, PlantDevice) and device.config.spec.family == "cart_pendulum"
+    points = {p.name: p for p in device.io.map.points}
     schedule: dict[int, list[Event]] = {}
     for event in script.events:
         where = f"{script.path}: {event.where}"
@@ -308,6 +425,18 @@ def _schedule(
                     runtime.check_write(name, value)
                 except (UnknownVariable, ValueError) as exc:
                     raise EventsError(f"{where}.set.{name}: {exc}") from None
+        elif isinstance(event.action, WriteRig):
+            for name, value in event.action.values:
+                point = points.get(name)
+                if point is None or not point.table.value[2]:
+                    raise EventsError(
+                        f"{where}.rig.{name}: not a coil or holding register of the rig "
+                        "(plclab plant --rig ... --print-map)"
+                    )
+                coil = point.table is RegisterTable.COILS
+                if not isinstance(value, bool) if coil else not isinstance(value, int | float):
+                    expected = "true or false" if coil else "a number"
+                    raise EventsError(f"{where}.rig.{name}: expected {expected}, not {value!r}")
         elif not pushes:
             raise EventsError(
                 f"{where}: this rig has no pushes (an ECP rig is disturbed through its registers)"
@@ -322,9 +451,10 @@ def _schedule(
     return schedule
 
 
-def _apply(action: Action, runtime: Runtime, io: RegisterIO) -> None:
+def _apply(action: Action, runtime: Runtime, io: RegisterIO | PanelIOModule) -> None:
     """What the HMI's operator panel does: the push size into the rig's register, then its trigger coil
-    (acted on at the rig's next step); a variable write, applied at the start of this scan."""
+    (acted on at the rig's next step); a rig's point written as a master writes it (a button held down,
+    read by the program's next input exchange); a variable write, applied at the start of this scan."""
     if isinstance(action, PushRod):
         io.write_value("rod_push_rate", round(action.rate * 1000))
         io.write_value("push_rod", True)
@@ -332,6 +462,9 @@ def _apply(action: Action, runtime: Runtime, io: RegisterIO) -> None:
         io.write_value("cart_push_force", round(action.force * 1000))
         io.write_value("cart_push_duration", round(action.duration * 1000))
         io.write_value("push_cart", True)
+    elif isinstance(action, WriteRig):
+        for name, value in action.values:
+            io.write_value(name, value)
     else:
         for name, value in action.values:
             runtime.write(name, value)
