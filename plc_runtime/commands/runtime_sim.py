@@ -192,6 +192,7 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
                 _apply(event.action, runtime, device.io)
         runtime.run_for((end_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
         state, fault = runtime.state, runtime.fault
+        final = _final(plant) if plant is not None else _panel_final(device)
     finally:
         runtime.close()
     rig_columns = [*plant.trace_columns, "u_volts", "setpoint"] if plant is not None else []
@@ -202,7 +203,6 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
         columns = {name: [row[first + i] for row in rows] for i, name in enumerate(names)}
         results = evaluate(exercise, [row[0] for row in rows], columns)
     where = _fault_where(fault, compiled) if fault is not None else None
-    final = _final(plant) if plant is not None else _panel_final(device)
     return Run(header, rows, state, where, final, results)
 
 

@@ -209,9 +209,12 @@ def test_a_config_file_that_names_the_panel_is_served_as_the_panel(tmp_path):
     assert printed.returncode == 0 and printed.stdout == map_text(panel_map()), printed.stderr
 
 
-def test_plclab_sim_refuses_the_panel_in_one_sentence():
+def test_plclab_sim_runs_the_panel_and_traces_its_points(tmp_path):
     project = PROGRAMS / "motor_start_stop.toml"
-    command = [sys.executable, "-m", "plc_runtime.cli", "sim", "--project", str(project), "--duration", "1"]
+    out = tmp_path / "motor.csv"
+    command = [sys.executable, "-m", "plc_runtime.cli", "sim", "--project", str(project), "--duration", "1",
+               "--trace", "Motor,rig.motor_running", "--csv", str(out)]  # fmt: skip
     done = subprocess.run(command, capture_output=True, text=True, timeout=60, cwd=REPO)
-    assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stderr.startswith(f"{project}: plclab sim records a cart and rod; rig panel has none")
+    assert done.returncode == 0, done.stderr
+    assert "on rig panel; final outputs on: none; PLC RUN" in done.stdout
+    assert out.read_text(encoding="utf-8").splitlines()[0] == "time_s,event,Motor,rig.motor_running"
