@@ -14,7 +14,7 @@ from design import cli as design_cli
 from hmi_web import cli as hmi_cli
 from plant_sim import cli as plant_cli
 from plc_runtime import __version__
-from plc_runtime.commands import check_exec, demo, design_check, ladder, runtime_sim, tags
+from plc_runtime.commands import check_exec, demo, design_check, grade, ladder, runtime_sim, tags
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
         plant_cli.register,
         check_exec.register,
         runtime_sim.register,
+        grade.register,
         tags.register,
     ):
         register(subparsers)

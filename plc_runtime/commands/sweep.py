@@ -17,10 +17,11 @@ import itertools
 import math
 import multiprocessing as mp
 import sys
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, TypeVar
 
 from plant_sim.device import Device as PlantDevice
 from plant_sim.plant import Plant
@@ -36,6 +37,8 @@ FINAL_S = 1.0  # balanced: the PLC in RUN and |theta| settled over the run's las
 MAX_RUNS = 100_000
 PLANT_KEYS = {"theta0_deg": ("initial", "theta0_deg")}
 HEADER = ["balanced", "settling_s", "peak_abs_x_m", "peak_abs_u_v", "state"]
+J = TypeVar("J")
+R = TypeVar("R")
 
 
 class SweepError(ValueError):
@@ -149,6 +152,16 @@ def run_one(job: Job) -> list[object]:
     return [*values.values(), int(balanced), settling, f"{peak_x:.4f}", f"{peak_u:.3f}", state.value]
 
 
+def run_pool(work: Callable[[J], R], items: list[J], jobs: int) -> list[R]:
+    """`work` on every item, `jobs` processes at a time, the results in the items' order (a sweep's
+    runs, `plclab grade`'s submissions). Fork on Linux: what the parent compiled is there already."""
+    if jobs == 1 or len(items) < 2:
+        return [work(item) for item in items]
+    context = mp.get_context("fork" if sys.platform == "linux" else "spawn")
+    with ProcessPoolExecutor(min(jobs, len(items)), mp_context=context) as pool:
+        return list(pool.map(work, items, chunksize=max(1, len(items) // (jobs * 8))))
+
+
 def run_sweep(project: Project, duration_s: float, specs: list[str], jobs: int, out: IO[str],
               plot: Path | None) -> int:  # fmt: skip
     """Every combination of the swept values, `jobs` processes at a time; rows in grid order."""
@@ -171,12 +184,7 @@ def run_sweep(project: Project, duration_s: float, specs: list[str], jobs: int, 
             for combo in itertools.product(*(a.values for a in axes))]  # fmt: skip
     if len(grid) > MAX_RUNS:
         raise SweepError(f"--sweep: {len(grid)} runs, more than {MAX_RUNS}")
-    if jobs == 1:
-        rows = [run_one(job) for job in grid]
-    else:
-        context = mp.get_context("fork" if sys.platform == "linux" else "spawn")  # fork: compiled already
-        with ProcessPoolExecutor(jobs, mp_context=context) as pool:
-            rows = list(pool.map(run_one, grid, chunksize=max(1, len(grid) // (jobs * 8))))
+    rows = run_pool(run_one, grid, jobs)
     writer = csv.writer(out)
     writer.writerow([*names, *HEADER])
     writer.writerows(rows)
