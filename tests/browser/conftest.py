@@ -75,8 +75,8 @@ def plclab(*args: str) -> list[str]:
 # Module scope: the stack and the sync Playwright loop (which makes asyncio.run fail in the same
 # thread) end with the browser tests instead of running on under every later test. A test module
 # may name another bench project of ladder_programs/ in BENCH_PROJECT (the ladder controller), its
-# rig in BENCH_RIG (the rig plclab plant simulates and plclab hmi draws), and BENCH_HMI_PLANT = False
-# for an HMI without --plant (the PLC's own tags only).
+# rig in BENCH_RIG (the rig plclab plant simulates and plclab hmi draws), BENCH_HMI_PLANT = False
+# for an HMI without --plant (the PLC's own tags only), and BENCH_HMI_CONFIG its --config file.
 @pytest.fixture(scope="module")
 def bench(tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureRequest) -> Iterator[Bench]:
     work = tmp_path_factory.mktemp("bench")
@@ -86,6 +86,8 @@ def bench(tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureReque
     rig_args = ["--rig", rig] if rig else []
     with_plant = getattr(request.module, "BENCH_HMI_PLANT", True)
     plant_args = ["--plant", f"127.0.0.1:{ports['plant']}"] if with_plant else []
+    config = getattr(request.module, "BENCH_HMI_CONFIG", None)
+    config_args = ["--config", str(config)] if config else []
     text = source.read_text(encoding="utf-8")
     for name in tomllib.loads(text)["programs"]:
         shutil.copy(source.with_name(name), work / name)
@@ -124,6 +126,7 @@ def bench(tmp_path_factory: pytest.TempPathFactory, request: pytest.FixtureReque
             "--api-token-file",
             str(load_project(project).state / API_TOKEN),  # made by the runtime before its port answered
             *plant_args,
+            *config_args,
             "--port",
             str(ports["hmi"]),
             "--data",

@@ -12,11 +12,18 @@ export const MIMIC = {
   setpoint: ["PENDULUM.SETPOINT", "SETPOINT"],
   endNeg: ["RIG.END_STOP_NEG"],
   endPos: ["RIG.END_STOP_POS"],
-  fell: ["RIG.ROD_FELL"],
+  fell: ["RIG.ROD_FELL", "FALLEN"], // the ecp505 program's Fallen
   lostMaster: ["RIG.LOST_MASTER"],
-  running: ["PENDULUM.RUNNING", "ENABLED"],
+  atStop: ["RIG.AT_STOP"], // an ECP rig against its mechanical stop
+  running: ["PENDULUM.RUNNING", "ENABLED", "ENABLE"], // the ECP programs' Enable
   saturated: ["PENDULUM.SATURATED", "SATURATED"],
+  controllerFault: ["CONTROLLERFAULT"], // the ECP programs' GENERAL_FORM refused its polynomials
   mode: ["PENDULUM.SETPOINTMODE", "SETPOINTMODE"],
+  // the ECP programs' readouts (ladder_programs/ecp*.st): encoders in counts, effort, commanded position
+  encoder1: ["POSITION1", "ANGLE", "ENCODER1"],
+  encoder2: ["POSITION2", "ROD", "ENCODER2", "ENCODER3"],
+  effort: ["EFFORTVOLTS"],
+  commanded: ["COMMANDED"],
 };
 
 // Default trend pens: x in cm, theta in degrees, u in volts.

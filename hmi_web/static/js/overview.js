@@ -134,18 +134,27 @@ function drawMimic(geo) {
   return { g, root, moving, cart, rod, setpoint, bar, noData };
 }
 
+// A lamp or readout is shown only when the bench has its tag (the catalog: the program's variables,
+// the rig's RIG.* with --plant): a cart-pendulum's, an ECP program's, each bench shows its own.
+// A readout's label is the tag's description in the HMI configuration ([display]) when it has one.
 const LAMPS = [
   ["endNeg", "End stop −", "alarm"],
   ["endPos", "End stop +", "alarm"],
   ["fell", "Rod fallen", "alarm"],
   ["lostMaster", "Drive: no master", "alarm"],
+  ["atStop", "At a mechanical stop", "alarm"],
   ["running", "Loop running", "run"],
   ["saturated", "Command saturated", "alarm"],
+  ["controllerFault", "Controller fault", "alarm"],
 ];
 
 const READOUTS = [
   ["x", "Cart x"],
   ["theta", "Rod θ"],
+  ["encoder1", "Encoder #1"],
+  ["encoder2", "Encoder #2"],
+  ["commanded", "Commanded"],
+  ["effort", "Effort"],
   ["volts", "Motor u"],
   ["setpoint", "Set-point"],
 ];
@@ -158,14 +167,21 @@ export function mountOverview(root) {
     LAMPS.map(([key, text, kind]) => [key, h("div", { class: "lamp", dataset: { kind, lamp: key } }, text)]),
   );
   const readouts = new Map(
-    READOUTS.map(([key]) => [
+    READOUTS.map(([key, text]) => [
       key,
-      { v: h("span", { class: "v", dataset: { readout: key } }, "—"), u: h("span", { class: "u" }) },
+      {
+        label: h("span", { class: "dim" }, text),
+        text,
+        v: h("span", { class: "v", dataset: { readout: key } }, "—"),
+        u: h("span", { class: "u" }),
+      },
     ]),
   );
   const plcState = h("div", { class: "plc-state", id: "ov-plc-state" }, "—");
   const plcInfo = h("div", { class: "dim" });
   const mode = h("div", { class: "mono" }, "—");
+  const modeLabel = h("span", { class: "dim" }, "Set-point mode");
+  const modeRow = h("div", { class: "row", style: "margin-top: 8px" }, modeLabel, mode);
   const alarms = h("div");
   let names = {};
 
@@ -182,13 +198,9 @@ export function mountOverview(root) {
         h(
           "div",
           { class: "readout" },
-          READOUTS.flatMap(([key, label]) => [
-            h("span", { class: "dim" }, label),
-            readouts.get(key).v,
-            readouts.get(key).u,
-          ]),
+          [...readouts.values()].flatMap(({ label, v, u }) => [label, v, u]),
         ),
-        h("div", { class: "row", style: "margin-top: 8px" }, h("span", { class: "dim" }, "Set-point mode"), mode),
+        modeRow,
       ),
     ),
     h("div", { class: "panel ov-lamps" }, h("div", { class: "lamps" }, [...lamps.values()])),
@@ -197,7 +209,14 @@ export function mountOverview(root) {
 
   const resolve = () => {
     names = Object.fromEntries(Object.entries(MIMIC).map(([key, candidates]) => [key, catalog.pick(candidates)]));
-    for (const [key, { u }] of readouts) u.textContent = catalog.find(names[key])?.unit ?? "";
+    for (const [key, row] of readouts) {
+      const tag = catalog.find(names[key]);
+      row.u.textContent = tag?.unit ?? "";
+      row.label.textContent = tag?.description || row.text;
+      for (const cell of [row.label, row.v, row.u]) cell.hidden = tag === null;
+    }
+    for (const [key, lamp] of lamps) lamp.hidden = names[key] === null;
+    modeRow.hidden = names.mode === null;
   };
 
   const num = (key) => {
@@ -241,8 +260,8 @@ export function mountOverview(root) {
       lamp.classList.toggle("on", known && live.value(names[key]) === true);
       lamp.classList.toggle("alarm", lamp.dataset.kind === "alarm");
       lamp.classList.toggle("run", lamp.dataset.kind === "run");
-      lamp.classList.toggle("bad", !known || !live.good(names[key]));
-      lamp.title = known ? names[key] : "no such tag in this bench";
+      lamp.classList.toggle("bad", known && !live.good(names[key]));
+      lamp.title = known ? names[key] : "";
     }
     for (const [key, { v }] of readouts) {
       const value = num(key);
