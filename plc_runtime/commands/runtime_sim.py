@@ -157,9 +157,16 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
     `traced` (program variables, or the rig's points as rig.NAME) and the exercise's signals.
 
     ProjectError, CompileError or EventsError (a name the program or the rig lacks) before it runs."""
+    exercise = script.exercise
+    for check in exercise.checks if exercise else ():
+        for measure in (check.of, check.versus):
+            if measure is not None and measure.window[1] > duration_s + 1e-9:
+                raise EventsError(
+                    f"{script.path}: check[{check.index}].window ends at {measure.window[1]:g} s, "
+                    f"after the run (--duration {duration_s:g} s)"
+                )
     bench = lockstep(project, overrides, compiled)
     runtime, device = bench.runtime, bench.plant
-    exercise = script.exercise
     names = list(dict.fromkeys([*(exercise.signals() if exercise else ()), *traced]))
     try:
         readers = [_reader(name, runtime, device, script.path) for name in names]

@@ -52,7 +52,7 @@ def bench(tmp_path: Path) -> Path:
     return exercise
 
 
-def test_a_class_of_four_is_graded_in_two_processes(tmp_path):
+def test_a_class_of_five_is_graded_in_two_processes(tmp_path):
     exercise = bench(tmp_path)
     class_ = tmp_path / "class"
     (class_ / "dora").mkdir(parents=True)
@@ -68,12 +68,16 @@ def test_a_class_of_four_is_graded_in_two_processes(tmp_path):
     )
     (class_ / "dora" / "motor.st").write_text(FAULTS, encoding="utf-8")
     (class_ / "notes.txt").write_text("not a submission\n", encoding="utf-8")
+    assert (
+        main(["ladder", "export", str(PROGRAMS / "motor_start_stop.ld"), "-o", str(class_ / "erin.xml")]) == 0
+    )
     out = tmp_path / "grades"
     done = plclab("grade", str(exercise), str(class_), "--jobs", "2", "--out", str(out))
     assert done.returncode == 0, done.stderr
-    assert "Traceback" not in done.stderr and "4 submissions" in done.stderr
+    assert "Traceback" not in done.stderr and "5 submissions" in done.stderr
     rows = {r["trainee"]: r for r in csv.DictReader((out / "results.csv").open(encoding="utf-8"))}
-    assert list(rows) == ["alice", "bob", "carol", "dora"]
+    assert list(rows) == ["alice", "bob", "carol", "dora", "erin"]
+    assert (rows["erin"]["passed"], rows["erin"]["error"]) == ("8", "")  # the same ladder as PLCopen XML
     assert (rows["alice"]["passed"], rows["alice"]["total"], rows["alice"]["error"]) == ("8", "8", "")
     bob = rows["bob"]
     assert bob["seal_in_pass"] == "0" and bob["seal_in"] == "0" and bob["stop_wins_pass"] == "1"
@@ -84,7 +88,7 @@ def test_a_class_of_four_is_graded_in_two_processes(tmp_path):
     assert dora["error"].startswith("dora/motor.st:16: FAULT in MOTOR_START_STOP line 16")
     assert dora["seal_in_pass"] == "1" and dora["runs_until_the_trip_pass"] == "0"  # faulted at 2.5 s
     page = (out / "index.html").read_text(encoding="utf-8")
-    assert page.count("<svg") == 3 * 5  # three runs, five traced signals each
+    assert page.count("<svg") == 4 * 5  # four runs, five traced signals each
     assert "<script" not in page and "src=" not in page and "href=" not in page  # no network, no JS
     assert "carol.st:6:24: &#x27;Stopp&#x27; is not declared" in page
 
@@ -130,3 +134,20 @@ def test_plclab_sim_prints_each_criterion_and_json(tmp_path, capsys):
         "name": "seal_in", "description": "", "measure": "min of rig.motor in 0.75..1.5 s", "value": 1.0,
         "min": 1.0, "max": None, "pass": True,
     }  # fmt: skip
+
+
+def test_a_rig_write_or_trace_the_rig_lacks_is_exit_2_before_the_run(tmp_path, capsys):
+    exercise = bench(tmp_path)
+    project = tmp_path / "motor_start_stop.toml"
+    events = tmp_path / "press.toml"
+    events.write_text("[[events]]\ntime_s = 0.1\nrig = {start = true}\n", encoding="utf-8")
+    args = ["sim", "--project", str(project), "--duration", "1"]
+    assert main([*args, "--events", str(events)]) == 2
+    assert capsys.readouterr().err == (
+        f"{events}: events[0].rig.start: not a coil or holding register of the rig "
+        "(plclab plant --rig ... --print-map)\n"
+    )  # DI0 is the button's contact: the hand is start_pressed
+    assert main([*args, "--trace", "rig.nope"]) == 2
+    assert "rig.nope: the rig has no point 'nope'" in capsys.readouterr().err
+    assert main(["sim", "--project", str(project), "--events", str(exercise), "--duration", "3.9"]) == 2
+    assert capsys.readouterr().err.endswith("check[3].window ends at 4 s, after the run (--duration 3.9 s)\n")
