@@ -125,10 +125,7 @@ def parse_events(data: Any, path: Path) -> Events:
         entries = data.get("events", [])
     elif not isinstance(data, dict) or set(data) != {"events"}:
         found = ", ".join(data) if isinstance(data, dict) and data else "nothing"
-        raise EventsError(
-            f"{path}: expected the key `events`, a list of entries, and for an exercise `exercise` "
-            f"and `check` (found {found})"
-        )
+        raise EventsError(f"{path}: expected one key `events`, a list of entries (found {found})")
     else:
         entries = data["events"]
     if not isinstance(entries, list):

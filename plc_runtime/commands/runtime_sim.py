@@ -40,7 +40,7 @@ from plc_runtime.engine.runtime import Runtime, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import CompiledProgram, lockstep, realtime
 from plc_runtime.lang.diagnostics import CompileError
-from plc_runtime.loader import UnknownVariable, load_sources, read_sources
+from plc_runtime.loader import Application, UnknownVariable
 from plc_runtime.project import Project, ProjectError, load_project
 from plc_runtime.sim_events import (
     Action,
@@ -169,7 +169,11 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
     runtime, device = bench.runtime, bench.plant
     names = list(dict.fromkeys([*(exercise.signals() if exercise else ()), *traced]))
     try:
-        readers = [_reader(name, runtime, device, script.path) for name in names]
+        signals = set(exercise.signals() if exercise else ())
+        readers = [
+            _reader(name, runtime, device, f"{script.path}: " if name in signals else "plclab sim: --trace ")
+            for name in names
+        ]
         setpoint = project.sim.setpoint
         read_setpoint: Callable[[], Any] = lambda: ""  # noqa: E731
         if setpoint is not None and isinstance(device, PlantDevice):
@@ -200,6 +204,7 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
         runtime.run_for((end_us - runtime.status()["time_us"]) / 1e6, on_scan=record)
         state, fault = runtime.state, runtime.fault
         final = _final(plant) if plant is not None else _panel_final(device)
+        where = _fault_where(fault, runtime.loaded.app) if fault is not None else None
     finally:
         runtime.close()
     rig_columns = [*plant.trace_columns, "u_volts", "setpoint"] if plant is not None else []
@@ -209,28 +214,28 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
         first = len(header) - len(names)
         columns = {name: [row[first + i] for row in rows] for i, name in enumerate(names)}
         results = evaluate(exercise, [row[0] for row in rows], columns)
-    where = _fault_where(fault, compiled) if fault is not None else None
     return Run(header, rows, state, where, final, results)
 
 
-def _reader(name: str, runtime: Runtime, device: PlantDevice | PanelDevice, path: Path) -> Callable[[], Any]:
-    """How a traced name is read after each scan: a program variable, or rig.NAME the rig's point."""
+def _reader(name: str, runtime: Runtime, device: PlantDevice | PanelDevice, where: str) -> Callable[[], Any]:
+    """How a traced name is read after each scan: a program variable, or rig.NAME the rig's point;
+    EventsError led by `where` (the exercise file, or --trace) when neither has it."""
     if name.startswith(RIG_PREFIX):
         point = name[len(RIG_PREFIX) :]
         if point not in {p.name for p in device.io.map.points}:
             raise EventsError(
-                f"{path}: {name}: the rig has no point {point!r} (plclab plant --rig ... --print-map)"
+                f"{where}{name}: the rig has no point {point!r} (plclab plant --rig ... --print-map)"
             )
         return lambda: device.io.read_value(point)
     try:
         return runtime.getter(name)
     except UnknownVariable as exc:
-        raise EventsError(f"{path}: {name}: {exc}") from None
+        raise EventsError(f"{where}{name}: {exc}") from None
 
 
-def _fault_where(fault: Fault, compiled: CompiledProgram | None) -> str:
-    """The fault's sentence, led by file:line of its POU when the compiled program is at hand."""
-    pou = compiled.app.project.pous.get(fault.pou.upper()) if compiled is not None else None
+def _fault_where(fault: Fault, app: Application) -> str:
+    """The fault's sentence, led by the file and line of its POU."""
+    pou = app.project.pous.get(fault.pou.upper())
     if pou is None or not fault.line:
         return str(fault)
     return f"{pou.span.path}:{fault.line}: {fault}"
@@ -270,9 +275,7 @@ def run_sim(args: argparse.Namespace) -> int:
     traced = [name.strip() for name in args.trace.split(",") if name.strip()]
     try:
         project = load_project(args.project)
-        sources = read_sources(project.programs)
-        compiled = CompiledProgram(sources, load_sources(sources))
-        run = play(project, script, duration, plant_overrides, traced, compiled)
+        run = play(project, script, duration, plant_overrides, traced)
     except (ProjectError, EventsError) as err:
         print(err, file=sys.stderr)
         return 2

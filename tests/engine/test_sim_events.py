@@ -55,10 +55,10 @@ def test_toml_and_json_read_the_same_events_in_time_order(tmp_path):
         ({"push_rod": 0.1}, "events[0]: time_s is missing"),
         ({"time_s": "1s", "push_rod": 0.1}, "events[0].time_s: expected a number, not a string ('1s')"),
         ({"time_s": -1, "push_rod": 0.1}, "events[0].time_s: -1 is before the start of the run"),
-        ({"time_s": 1}, "events[0]: give exactly one of push_rod, push_cart, set (found 0)"),
+        ({"time_s": 1}, "events[0]: give exactly one of push_rod, push_cart, set, rig (found 0)"),
         (
             {"time_s": 1, "push_rod": 1, "set": {"a": 1}},
-            "give exactly one of push_rod, push_cart, set (found 2)",
+            "give exactly one of push_rod, push_cart, set, rig (found 2)",
         ),
         ({"time_s": 1, "push": 1}, "events[0]: unknown key `push`"),
         ({"time_s": 1, "push_rod": True}, "events[0].push_rod: expected a number, not a boolean (True)"),

@@ -112,5 +112,5 @@ def test_an_exercise_resolves_its_project_and_keeps_its_events(tmp_path):
     plain.write_text(
         '[[events]]\ntime_s = 0.0\nset = {Run = true}\n[[check]]\nname = "x"\n', encoding="utf-8"
     )
-    with pytest.raises(EventsError, match="expected the key `events`"):
+    with pytest.raises(EventsError, match="expected one key `events`"):
         load_events(plain)  # criteria without an [exercise] are a mistake, not ignored
