@@ -174,6 +174,13 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
             _reader(name, runtime, device, f"{script.path}: " if name in signals else "plclab sim: --trace ")
             for name in names
         ]
+        checked = {n for c in exercise.checks for n in c.names()} if exercise else set()
+        for name, read in zip(names, readers, strict=True):
+            value = read()
+            if name in checked and (isinstance(value, str) or not isinstance(value, int | float)):
+                raise EventsError(
+                    f"{script.path}: {name}: a check measures a number or a boolean, not {value!r}"
+                )
         setpoint = project.sim.setpoint
         read_setpoint: Callable[[], Any] = lambda: ""  # noqa: E731
         if setpoint is not None and isinstance(device, PlantDevice):
