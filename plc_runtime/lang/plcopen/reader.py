@@ -16,6 +16,7 @@ from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import ParseError, Parser
 from plc_runtime.lang.plcopen.graph import Graph
+from plc_runtime.lang.plcopen.sfc import Texts, read_chart
 from plc_runtime.lang.plcopen.tree import POU_KINDS, SECTIONS, Incomplete, Node, read_xml
 
 _STRINGS = {"string": "STRING", "wstring": "WSTRING"}
@@ -187,8 +188,18 @@ class _Reader:
             pou.body = self.statements(lang.content(), lang.span)
         elif lang.tag in ("LD", "FBD"):
             pou.body = Graph(self.expr, self.diags, pou, lang).statements()
+        elif lang.tag == "SFC" and kind == "FUNCTION":
+            self.diags.error(
+                lang.span,
+                f"FUNCTION {pou.name} has an SFC body: only programs and function blocks can be charts",
+                "E121",
+            )
+        elif lang.tag == "SFC":
+            pou.sfc = read_chart(node, lang, pou, Texts(self.path, self.diags, self.expr, self.statements))
         else:
-            self.diags.error(lang.span, f"{lang.tag} bodies are not supported (ST, LD and FBD are)", "E120")
+            self.diags.error(
+                lang.span, f"{lang.tag} bodies are not supported (ST, LD, FBD and SFC are)", "E120"
+            )
         return pou
 
     # ---- configurations -----------------------------------------------------------------------
