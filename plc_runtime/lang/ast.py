@@ -330,9 +330,12 @@ class Sfc:
     transitions: list[Transition]
     actions: list[Action]
     span: Span
-    # where a graphical editor drew each element (PLCopen XML): "step NAME", "actions NAME" (its
-    # action block), "transition K" (K its index), "jump K NAME"; empty for the textual form
-    layout: dict[str, tuple[float, float]] = field(default_factory=dict, compare=False, repr=False)
+    # where a graphical editor drew each element, (x, y, width, height) as PLCopen XML gives them:
+    # "step NAME", "actions NAME" (its action block), "transition K" (K its index), "jump K NAME";
+    # empty for the textual form
+    layout: dict[str, tuple[float, float, float, float]] = field(
+        default_factory=dict, compare=False, repr=False
+    )
 
 
 @dataclass

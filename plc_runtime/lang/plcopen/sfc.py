@@ -22,6 +22,7 @@ from plc_runtime.lang.parser import ParseError, Parser
 from plc_runtime.lang.plcopen.graph import Graph
 from plc_runtime.lang.plcopen.tree import Incomplete, Node
 
+Box = tuple[float, float, float, float]
 INLINE = "_INLINE"  # an inline action of step S is S_INLINE1, S_INLINE2, ...
 QUALIFIERS = frozenset({"N", "R", "S", "L", "D", "P", "P0", "P1", "SD", "DS", "SL"})
 _CHART = frozenset(
@@ -53,9 +54,12 @@ def read_chart(pou_node: Node, body: Node, pou: ast.Pou, texts: Texts) -> ast.Sf
     return _Chart(pou_node, body, pou, texts).sfc()
 
 
-def _position(node: Node) -> tuple[float, float] | None:
+def _position(node: Node) -> Box | None:
+    """Where the element is drawn: (x, y, width, height)."""
     pos = node.child("position")
-    return (pos.number("x", 0), pos.number("y", 0)) if pos is not None else None
+    if pos is None:
+        return None
+    return (pos.number("x", 0), pos.number("y", 0), node.number("width", 0), node.number("height", 0))
 
 
 def _inputs(node: Node) -> list[Node]:
@@ -76,12 +80,13 @@ class _Chart:
                 for link in _inputs(n):
                     self.after.setdefault(link.attrs.get("refLocalId", ""), []).append(n)
         self.graph: Graph | None = None
+        self.inline: dict[str, ast.Action] = {}  # the actions written inside action blocks
 
     def error(self, node: Node, message: str) -> None:
         self.texts.diags.error(node.span, message, "E121")
 
     def sfc(self) -> ast.Sfc:
-        layout: dict[str, tuple[float, float]] = {}
+        layout: dict[str, Box] = {}
         actions = self.pou_actions()
         steps: dict[str, ast.Step] = {}
         for node in self.body.children:
@@ -96,11 +101,15 @@ class _Chart:
             owner = self.step_of(node)
             step = steps.get(owner.need("name").upper()) if owner is not None else None
             if step is not None:
-                self.associations(node, step, actions)
+                self.associations(node, step)
                 if (at := _position(node)) is not None:
                     layout.setdefault(f"actions {step.name}", at)
         transitions = self.transitions(layout)
-        sfc = ast.Sfc(list(steps.values()), transitions, list(actions.values()), self.body.span)
+        inline = [
+            self.inline[a.action] for st in steps.values() for a in st.actions if a.action in self.inline
+        ]
+        chart_actions = [*actions.values(), *inline]  # the POU's actions, then the inline ones by step
+        sfc = ast.Sfc(list(steps.values()), transitions, chart_actions, self.body.span)
         sfc.layout = layout
         return sfc
 
@@ -135,7 +144,7 @@ class _Chart:
             return None
         return step
 
-    def associations(self, block: Node, step: ast.Step, actions: dict[str, ast.Action]) -> None:
+    def associations(self, block: Node, step: ast.Step) -> None:
         for node in block.all("action"):
             qualifier = node.attrs.get("qualifier", "N").upper()
             if qualifier not in QUALIFIERS:
@@ -155,7 +164,7 @@ class _Chart:
                 if lang is None or lang.tag != "ST":
                     self.error(inline, f"an inline action of step {step.name} must be ST")
                     continue
-                actions[name] = ast.Action(
+                self.inline[name] = ast.Action(
                     name, self.texts.statements(lang.content(), lang.span), inline.span
                 )
             else:
@@ -165,23 +174,12 @@ class _Chart:
 
     # ---- transitions ---------------------------------------------------------------------------
 
-    def transitions(self, layout: dict[str, tuple[float, float]]) -> list[ast.Transition]:
-        """In document order, except that the branches of one selection divergence go left to
-        right (the standard's default precedence); each with its source and target steps."""
+    def transitions(self, layout: dict[str, Box]) -> list[ast.Transition]:
+        """In document order, the order Beremiz compiles them in (and so tries a divergence's
+        branches in); each with its source and target steps."""
         named = {n.need("name").upper(): n for n in self.pou_node.path("transitions", "transition")}
-        nodes = self.body.all("transition")
-        first: dict[str, int] = {}
-
-        def order(item: tuple[int, Node]) -> tuple[int, float]:
-            k, node = item
-            links = _inputs(node)
-            up = self.nodes.get(links[0].attrs.get("refLocalId", "")) if links else None
-            group = up.attrs["localId"] if up is not None and up.tag == "selectionDivergence" else f"t{k}"
-            at = _position(node)
-            return first.setdefault(group, k), at[0] if at else 0
-
-        result = []
-        for node in [n for _, n in sorted(enumerate(nodes), key=order)]:
+        result: list[ast.Transition] = []
+        for node in self.body.all("transition"):
             sources = self.before(node)
             targets = self.targets(node, layout, len(result))
             priority = int(node.number("priority")) if "priority" in node.attrs else None
@@ -214,15 +212,13 @@ class _Chart:
         self.error(transition, f"this <transition> follows a <{node.tag}>; a transition follows steps")
         return []
 
-    def targets(self, transition: Node, layout: dict[str, tuple[float, float]], index: int) -> list[str]:
+    def targets(self, transition: Node, layout: dict[str, Box], index: int) -> list[str]:
         found = self.down(transition, transition, layout, index, 0)
         if not found:
             self.error(transition, "this <transition> leads to no step")
         return found
 
-    def down(
-        self, node: Node, transition: Node, layout: dict[str, tuple[float, float]], index: int, depth: int
-    ) -> list[str]:
+    def down(self, node: Node, transition: Node, layout: dict[str, Box], index: int, depth: int) -> list[str]:
         """The steps below an element's output, walking down from the transition."""
         result: list[str] = []
         for nxt in self.after.get(node.attrs["localId"], []):

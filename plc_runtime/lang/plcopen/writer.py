@@ -7,6 +7,7 @@ from collections.abc import Mapping
 
 from plc_runtime.lang import ast, ladder, st_text
 from plc_runtime.lang.plcopen.layout import Signatures, layout
+from plc_runtime.lang.plcopen.sfc_writer import write_chart
 from plc_runtime.lang.plcopen.tree import NS, POU_KINDS, SECTIONS, XHTML, sub
 from plc_runtime.lang.types import ELEMENTARY
 
@@ -132,10 +133,15 @@ def _sections(parent: ET.Element, sections: list[ast.VarSection]) -> None:
 
 
 def _pou(node: ET.Element, pou: ast.Pou, rungs: list[ladder.Rung] | None, sigs: Signatures) -> None:
-    """The interface, then the body: LD for ladder (its pins' temporaries instead of the ST's), else ST."""
+    """The interface, then the body: SFC for a chart, LD for ladder (its pins' temporaries instead of
+    the ST's), else ST."""
     interface = sub(node, "interface")
     if pou.return_type is not None:
         _type(sub(interface, "returnType"), pou.return_type)
+    if pou.sfc is not None:
+        _sections(interface, pou.sections)
+        write_chart(node, pou.sfc)
+        return
     body = sub(node, "body")
     if rungs is not None:
         drawn = layout(rungs, sigs)
