@@ -209,12 +209,15 @@ class _Chart:
             return [node.need("name").upper()]
         if node.tag in ("selectionDivergence", "simultaneousConvergence") and depth < len(self.nodes):
             return [s for up in _inputs(node) for s in self.up(up, transition, depth + 1)]
+        if node.tag == "transition":
+            return []  # reported at the transition above: it leads to a transition
         self.error(transition, f"this <transition> follows a <{node.tag}>; a transition follows steps")
         return []
 
     def targets(self, transition: Node, layout: dict[str, Box], index: int) -> list[str]:
+        before = len(self.texts.diags.items)
         found = self.down(transition, transition, layout, index, 0)
-        if not found:
+        if not found and len(self.texts.diags.items) == before:
             self.error(transition, "this <transition> leads to no step")
         return found
 

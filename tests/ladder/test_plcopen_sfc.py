@@ -1,0 +1,351 @@
+"""PLCopen XML <SFC> bodies: import into the POU's chart, export, and import of the export again.
+
+The fixture is written here in the shape Beremiz saves a chart (positions, sizes, `inline name=""`
+conditions, `action localId="0"` inline actions, `:= expr;` named transitions); the semantics of
+the chart are the engine's, so these tests stop at the AST.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from plc_runtime.lang import ast, st_text
+from plc_runtime.lang.diagnostics import Diagnostics, Span
+from plc_runtime.lang.lexer import tokenize
+from plc_runtime.lang.parser import Parser
+from plc_runtime.lang.plcopen import export, parse
+from plc_runtime.stdlib import LIBRARY
+
+NS = {"p": "http://www.plcopen.org/xml/tc6_0201"}
+
+
+def project(pous: str) -> str:
+    return f"""<?xml version="1.0" encoding="utf-8"?>
+<project xmlns="http://www.plcopen.org/xml/tc6_0201" xmlns:xhtml="http://www.w3.org/1999/xhtml">
+  <fileHeader companyName="plclab" productName="plclab" productVersion="1"
+    creationDateTime="2026-01-01T00:00:00"/>
+  <contentHeader name="charts"/>
+  <types><dataTypes/><pous>
+{pous}
+  </pous></types>
+  <instances><configurations/></instances>
+</project>
+"""
+
+
+def wire(*refs: str) -> str:
+    links = "".join(f'<connection refLocalId="{r}"/>' for r in refs)
+    return f'<connectionPointIn><relPosition x="10" y="0"/>{links}</connectionPointIn>'
+
+
+def inline(text: str) -> str:
+    return f'<condition><inline name=""><ST><xhtml:p><![CDATA[{text}]]></xhtml:p></ST></inline></condition>'
+
+
+VARS = """
+    <interface><localVars>
+      <variable name="start"><type><BOOL/></type></variable>
+      <variable name="stop"><type><BOOL/></type></variable>
+      <variable name="full"><type><BOOL/></type></variable>
+      <variable name="level"><type><REAL/></type></variable>
+      <variable name="valve"><type><BOOL/></type></variable>
+      <variable name="horn"><type><BOOL/></type></variable>
+      <variable name="n"><type><INT/></type></variable>
+    </localVars></interface>"""
+
+# IDLE -> (start AND NOT stop | stop, priority 1) -> FILL | IDLE; FILL -> FULL -> HEAT and STIR at
+# once; HEAT, STIR -> DONE -> DRAIN; DRAIN -> (a contact on `full`, wired) -> jump IDLE
+MIXER = f"""
+<pou name="Mixer" pouType="program">{VARS}
+  <actions>
+    <action name="Open"><body><ST><xhtml:p><![CDATA[valve := TRUE;]]></xhtml:p></ST></body></action>
+    <action name="Alarm"><body><ST><xhtml:p><![CDATA[horn := TRUE;]]></xhtml:p></ST></body></action>
+  </actions>
+  <transitions>
+    <transition name="Full"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
+      </transition>
+    <transition name="Done"><body><ST><xhtml:p><![CDATA[Done := HEAT.T > T#5s;]]></xhtml:p></ST>
+      </body></transition>
+  </transitions>
+  <body><SFC>
+    <step localId="1" name="Idle" initialStep="true" height="34" width="90">
+      <position x="241" y="14"/><connectionPointOut formalParameter=""><relPosition x="45" y="34"/>
+        </connectionPointOut>
+    </step>
+    <selectionDivergence localId="2" height="1" width="300"><position x="140" y="80"/>{wire("1")}
+      <connectionPointOut formalParameter=""><relPosition x="0" y="1"/></connectionPointOut>
+      <connectionPointOut formalParameter=""><relPosition x="300" y="1"/></connectionPointOut>
+    </selectionDivergence>
+    <transition localId="3" height="2" width="20"><position x="130" y="120"/>{wire("2")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut>{inline("start AND NOT stop")}
+    </transition>
+    <transition localId="4" height="2" width="20" priority="1"><position x="430" y="120"/>{wire("2")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut>{inline("stop")}
+    </transition>
+    <jumpStep localId="5" targetName="Idle" height="13" width="12"><position x="434" y="160"/>
+      {wire("4")}</jumpStep>
+    <step localId="6" name="Fill" initialStep="false" height="30" width="80">
+      <position x="100" y="180"/>{wire("3")}
+      <connectionPointOut formalParameter=""><relPosition x="40" y="30"/></connectionPointOut>
+      <connectionPointOutAction formalParameter=""><relPosition x="80" y="15"/></connectionPointOutAction>
+    </step>
+    <actionBlock localId="7" height="60" width="200"><position x="220" y="180"/>{wire("6")}
+      <action localId="0" qualifier="N"><relPosition x="0" y="0"/><reference name="Open"/></action>
+      <action localId="0" qualifier="L" duration="T#2s" indicator="horn"><relPosition x="0" y="30"/>
+        <reference name="Alarm"/></action>
+      <action localId="0"><relPosition x="0" y="0"/><inline><ST><xhtml:p><![CDATA[n := n + 1;]]>
+        </xhtml:p></ST></inline></action>
+    </actionBlock>
+    <transition localId="8" height="2" width="20"><position x="130" y="250"/>{wire("6")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>
+        <reference name="Full"/></condition>
+    </transition>
+    <simultaneousDivergence localId="9" height="3" width="300"><position x="140" y="270"/>{wire("8")}
+      <connectionPointOut formalParameter=""><relPosition x="0" y="3"/></connectionPointOut>
+      <connectionPointOut formalParameter=""><relPosition x="300" y="3"/></connectionPointOut>
+    </simultaneousDivergence>
+    <step localId="10" name="Heat" height="30" width="80"><position x="100" y="300"/>{wire("9")}
+      <connectionPointOut formalParameter=""><relPosition x="40" y="30"/></connectionPointOut></step>
+    <step localId="11" name="Stir" height="30" width="80"><position x="400" y="300"/>{wire("9")}
+      <connectionPointOut formalParameter=""><relPosition x="40" y="30"/></connectionPointOut></step>
+    <simultaneousConvergence localId="12" height="3" width="300"><position x="140" y="350"/>
+      {wire("10")}{wire("11")}<connectionPointOut><relPosition x="0" y="3"/></connectionPointOut>
+    </simultaneousConvergence>
+    <transition localId="13" height="2" width="20"><position x="130" y="370"/>{wire("12")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>
+        <reference name="Done"/></condition>
+    </transition>
+    <step localId="14" name="Drain" height="30" width="80"><position x="100" y="400"/>{wire("13")}
+      <connectionPointOut formalParameter=""><relPosition x="40" y="30"/></connectionPointOut></step>
+    <leftPowerRail localId="20" height="40" width="3"><position x="20" y="440"/>
+      <connectionPointOut formalParameter=""><relPosition x="3" y="20"/></connectionPointOut>
+        </leftPowerRail>
+    <contact localId="21" height="15" width="21" negated="true"><position x="60" y="452"/>
+      {wire("20")}<connectionPointOut><relPosition x="21" y="7"/></connectionPointOut>
+        <variable>full</variable></contact>
+    <transition localId="15" height="2" width="20"><position x="130" y="460"/>{wire("14")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>{wire("21")}
+        </condition>
+    </transition>
+    <jumpStep localId="16" targetName="Idle" height="13" width="12"><position x="134" y="490"/>
+      {wire("15")}</jumpStep>
+  </SFC></body>
+</pou>"""
+
+
+def load(text: str, path: str = "mixer.xml") -> tuple[ast.Unit, Diagnostics]:
+    diags = Diagnostics()
+    return parse(text, path, diags), diags
+
+
+def shape(node: object) -> object:
+    """A node's content without source positions, for comparing what two imports read."""
+    if dataclasses.is_dataclass(node) and not isinstance(node, type):
+        return (
+            type(node).__name__,
+            tuple(
+                (f.name, shape(getattr(node, f.name)))
+                for f in dataclasses.fields(node)
+                if f.compare and f.name != "span"
+            ),
+        )
+    if isinstance(node, list | tuple):
+        return tuple(shape(x) for x in node)
+    return node
+
+
+def transitions(sfc: ast.Sfc) -> list[tuple[object, ...]]:
+    return [
+        (
+            t.name,
+            t.sources,
+            t.targets,
+            t.priority,
+            st_text.expr(t.condition) if t.condition is not None else st_text.statements(t.body),
+        )
+        for t in sfc.transitions
+    ]
+
+
+def test_a_beremiz_style_chart_becomes_steps_transitions_and_actions():
+    unit, diags = load(project(MIXER))
+    assert not diags.items
+    pou = unit.pous[0]
+    sfc = pou.sfc
+    assert sfc is not None and pou.body == []
+    assert [(s.name, s.initial) for s in sfc.steps] == [
+        ("IDLE", True),
+        ("FILL", False),
+        ("HEAT", False),
+        ("STIR", False),
+        ("DRAIN", False),
+    ]
+    assert transitions(sfc) == [
+        (None, ["IDLE"], ["FILL"], None, "(start AND NOT (stop))"),
+        (None, ["IDLE"], ["IDLE"], 1, "stop"),
+        ("FULL", ["FILL"], ["HEAT", "STIR"], None, "(level > 90.0)"),
+        ("DONE", ["HEAT", "STIR"], ["DRAIN"], None, ["Done := (HEAT.T > T#5s);"]),
+        (None, ["DRAIN"], ["IDLE"], None, "NOT (full)"),  # the contact on the rail
+    ]
+    fill = sfc.steps[1]
+    assert [(a.action, a.qualifier, a.indicator) for a in fill.actions] == [
+        ("OPEN", "N", None),
+        ("ALARM", "L", "horn"),
+        ("FILL_INLINE1", "N", None),
+    ]
+    assert st_text.expr(fill.actions[1].duration) == "T#2s"
+    assert [(a.name, st_text.statements(a.body)) for a in sfc.actions] == [
+        ("OPEN", ["valve := TRUE;"]),
+        ("ALARM", ["horn := TRUE;"]),
+        ("FILL_INLINE1", ["n := (n + 1);"]),
+    ]
+    assert sfc.layout["step IDLE"] == (241, 14, 90, 34)
+    assert sfc.layout["jump 4 IDLE"] == (134, 490, 12, 13)
+
+
+def test_export_then_import_gives_the_same_chart_where_the_editor_drew_it():
+    unit, _ = load(project(MIXER))
+    xml = export([unit], LIBRARY)
+    again, diags = load(xml, "again.xml")
+    assert not diags.items
+    assert shape(again.pous[0]) == shape(unit.pous[0])
+    assert again.pous[0].sfc.layout == unit.pous[0].sfc.layout
+    pou = ET.fromstring(xml).find(".//p:pou", NS)
+    assert [c.tag.split("}")[1] for c in pou] == ["interface", "actions", "transitions", "body"]
+    assert [a.get("name") for a in pou.iterfind("p:actions/p:action", NS)] == ["OPEN", "ALARM"]
+    inline_actions = pou.findall(".//p:actionBlock/p:action/p:inline", NS)
+    assert len(inline_actions) == 1  # FILL_INLINE1 goes back inside FILL's block
+
+
+def expression(text: str) -> ast.Expr:
+    diags = Diagnostics()
+    return Parser(tokenize(text, "chart.st", diags), "chart.st", diags).expression()
+
+
+def textual_chart() -> ast.Pou:
+    """A chart as the ST front end gives it (no positions): a loop with both kinds of branch."""
+    at = Span("chart.st", 1, 1)
+
+    def step(name: str, initial: bool = False, *actions: ast.ActionAssociation) -> ast.Step:
+        return ast.Step(name, initial, list(actions), at)
+
+    def go(sources: list[str], targets: list[str], cond: str, priority: int | None = None) -> ast.Transition:
+        return ast.Transition(None, sources, targets, priority, expression(cond), [], at)
+
+    steps = [
+        step("S0", True),
+        step("S1", False, ast.ActionAssociation("RUN", "S", None, None, at)),
+        step("S2"),
+        step("S3"),
+        step("S4"),
+    ]
+    moves = [
+        go(["S0"], ["S1"], "a"),
+        go(["S1"], ["S2", "S3"], "b"),
+        go(["S1"], ["S0"], "c", 1),
+        go(["S2", "S3"], ["S4"], "d"),
+        go(["S4"], ["S0"], "e"),
+    ]
+    run = ast.Action("RUN", [], at)
+    return ast.Pou("PROGRAM", "SEQ", None, [], [], at, ast.Sfc(steps, moves, [run], at))
+
+
+def placed(xml: str) -> dict[str, tuple[str, ...]]:
+    """Each SFC element by localId: its tag, name or target, x, y, and the ids wired to it."""
+    body = ET.fromstring(xml).find(".//p:SFC", NS)
+    found = {}
+    for el in body:
+        pos = el.find("p:position", NS)
+        ins = tuple(c.get("refLocalId") for c in el.iterfind("p:connectionPointIn/p:connection", NS))
+        name = el.get("name") or el.get("targetName") or ""
+        found[el.get("localId")] = (el.tag.split("}")[1], name, pos.get("x"), pos.get("y"), *ins)
+    return found
+
+
+def test_a_textual_chart_is_drawn_in_a_column_with_its_branches_side_by_side():
+    pou = textual_chart()
+    xml = export([ast.Unit("chart.st", [pou])], LIBRARY)
+    again, diags = load(xml, "chart.xml")
+    assert not diags.items
+    assert shape(again.pous[0].sfc) == shape(pou.sfc)
+    elements = placed(xml)
+    steps = {e[1]: (int(e[2]), int(e[3])) for e in elements.values() if e[0] == "step"}
+    assert steps["S0"][0] == steps["S1"][0] == steps["S2"][0] == steps["S4"][0]  # one column
+    assert steps["S0"][1] < steps["S1"][1] < steps["S2"][1] < steps["S4"][1]
+    assert steps["S3"][1] == steps["S2"][1] and steps["S3"][0] > steps["S2"][0]  # side by side
+    tags = sorted(e[0] for e in elements.values())
+    for tag in ("selectionDivergence", "simultaneousDivergence", "simultaneousConvergence"):
+        assert tag in tags
+    jumps = sorted(e[1] for e in elements.values() if e[0] == "jumpStep")
+    assert jumps == ["S0", "S0"]  # back to the top: S1's other branch and the end of the loop
+
+
+BAD = [
+    (  # a transition wired under a transition
+        f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
+        <transition localId="2"><position x="0" y="40"/>{wire("1")}{inline("TRUE")}</transition>
+        <transition localId="3"><position x="0" y="60"/>{wire("2")}{inline("TRUE")}</transition>
+        <step localId="4" name="B"><position x="0" y="80"/>{wire("3")}</step>""",
+        "E121",
+        "this <transition> leads to a <transition>; a transition leads to steps",
+    ),
+    (
+        f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
+        <transition localId="2"><position x="0" y="40"/>{wire("1")}<condition>
+          <reference name="Nope"/></condition></transition>
+        <step localId="4" name="B"><position x="0" y="80"/>{wire("2")}</step>""",
+        "E121",
+        "no transition 'NOPE' among the POU's <transitions> (none)",
+    ),
+    (
+        f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
+        <actionBlock localId="2"><position x="90" y="0"/>{wire("1")}
+          <action localId="0" qualifier="Q"><relPosition x="0" y="0"/><reference name="X"/></action>
+            </actionBlock>""",
+        "E121",
+        "unknown action qualifier 'Q' (N, R, S, L, D, P, P0, P1, SD, DS, SL)",
+    ),
+    (
+        f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
+        <transition localId="2"><position x="0" y="40"/>{wire("1")}{inline("TRUE")}</transition>""",
+        "E121",
+        "this <transition> leads to no step",
+    ),
+    (
+        """<macroStep localId="1" name="M"><position x="0" y="0"/></macroStep>""",
+        "E121",
+        "a <macroStep> is not supported: draw its steps in the chart itself",
+    ),
+    (
+        f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
+        <transition localId="2"><position x="0" y="40"/>{wire("9")}{inline("TRUE")}</transition>
+        <step localId="4" name="B"><position x="0" y="80"/>{wire("2")}</step>""",
+        "E121",
+        "connection to unknown element 9",
+    ),
+]
+
+
+@pytest.mark.parametrize(("chart", "code", "message"), BAD)
+def test_a_chart_that_does_not_fit_is_refused_at_the_element(chart, code, message):
+    text = project(f'<pou name="P" pouType="program">{VARS}<body><SFC>\n{chart}\n</SFC></body></pou>')
+    _, diags = load(text, "bad.xml")
+    found = [(d.code, d.message) for d in diags.items]
+    assert found == [(code, message)]
+    d = diags.items[0]
+    line = text.splitlines()[d.line - 1]
+    assert d.path == "bad.xml" and line[d.col - 1] == "<"  # at the start of the element
+
+
+def test_a_function_cannot_be_a_chart():
+    text = project(
+        '<pou name="F" pouType="function"><interface><returnType><BOOL/></returnType></interface>'
+        '<body><SFC><step localId="1" name="A" initialStep="true"/></SFC></body></pou>'
+    )
+    _, diags = load(text, "f.xml")
+    assert [(d.code, d.message) for d in diags.items] == [
+        ("E121", "FUNCTION F has an SFC body: only programs and function blocks can be charts")
+    ]
