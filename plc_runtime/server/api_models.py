@@ -226,3 +226,89 @@ class LadderOut(BaseModel):
     generation: int = Field(description="the running program's generation (successful deploys)")
     svg: str = Field(description="the diagram; energised wires and elements have the class `energised`")
     elements: list[LadderElementOut]
+
+
+class SfcStepOut(BaseModel):
+    """A step of the live SFC view: its box, and its flags now (null: not known)."""
+
+    name: str = Field(examples=["FILL"])
+    initial: bool = Field(description="the initial step, drawn with a double border")
+    x: float
+    y: float
+    w: float
+    h: float
+    active: bool | None = Field(description="the step's X flag, read as <instance>.<STEP>.X")
+    elapsed: str | None = Field(
+        description="the step's T, read as <instance>.<STEP>.T", examples=["T#1s500ms"]
+    )
+    elapsed_us: int | None = Field(description="T in microseconds")
+    detail: str = Field(description="why the flags are not known", examples=[""])
+
+
+class SfcTransitionOut(BaseModel):
+    """A transition: its bar's centre top and its condition as ST text."""
+
+    index: int = Field(description="its place among the POU's transitions")
+    name: str | None = Field(description="a named transition's name")
+    condition: str = Field(examples=["level > 90.0"])
+    priority: int | None
+    sources: list[str]
+    targets: list[str]
+    x: float
+    y: float
+
+
+class SfcActionRowOut(BaseModel):
+    action: str = Field(examples=["OPEN_VALVE"])
+    qualifier: str = Field(examples=["L"])
+    duration: str | None = Field(examples=["T#2s"])
+    indicator: str | None
+
+
+class SfcActionBlockOut(BaseModel):
+    step: str
+    x: float
+    y: float
+    w: float
+    h: float
+    rows: list[SfcActionRowOut]
+
+
+class SfcBarOut(BaseModel):
+    kind: str = Field(
+        description="selectionDivergence, selectionConvergence, simultaneousDivergence or "
+        "simultaneousConvergence (a double line)"
+    )
+    x: float
+    y: float
+    w: float
+
+
+class SfcJumpOut(BaseModel):
+    target: str = Field(description="the step the arrow jumps to")
+    x: float
+    y: float
+    w: float
+    h: float
+
+
+class SfcOut(BaseModel):
+    """One SFC chart of a program file, laid out, with its steps' flags from the current values."""
+
+    path: str = Field(examples=["mixer.xml"])
+    pou: str = Field(examples=["MIXER"])
+    pous: list[str] = Field(description="the file's chart POUs (pick one with ?pou=)")
+    kind: str = Field(description="PROGRAM or FUNCTION_BLOCK")
+    instance: str | None = Field(description="the program instance shown; null when not live")
+    instances: list[str]
+    live: bool = Field(description="the flags are read (false: the chart only, `detail` says why)")
+    detail: str
+    generation: int
+    width: float
+    height: float
+    steps: list[SfcStepOut]
+    transitions: list[SfcTransitionOut]
+    actions: list[SfcActionBlockOut]
+    bars: list[SfcBarOut]
+    jumps: list[SfcJumpOut]
+    wires: list[list[tuple[float, float]]] = Field(description="polylines of (x, y) points")

@@ -42,14 +42,19 @@ class _Out:
 class _Chart:
     ids: int = 0
     body: ET.Element = field(default_factory=lambda: ET.Element(f"{{{NS}}}SFC"))
+    keys: dict[str, str] = field(default_factory=dict)  # "step NAME", "transition K", ... -> localId
 
     def new_id(self) -> str:
         self.ids += 1
         return str(self.ids)
 
-    def element(self, tag: str, at: Point, width: float, height: float, **attrs: str) -> ET.Element:
+    def element(
+        self, tag: str, at: Point, width: float, height: float, key: str = "", **attrs: str
+    ) -> ET.Element:
         node = sub(self.body, tag, localId=self.new_id(), height=_n(height), width=_n(width), **attrs)
         sub(node, "position", x=_n(at[0]), y=_n(at[1]))
+        if key:
+            self.keys[key] = node.attrib["localId"]
         return node
 
 
@@ -94,9 +99,16 @@ def write_chart(pou: ET.Element, sfc: ast.Sfc) -> None:
             text = f":= {st_text.expr(t.condition)};" if t.condition is not None else ""
             text = text or "\n".join(st_text.statements(t.body))
             _st(sub(sub(transitions, "transition", name=t.name), "body"), text)
+    body, _ = draw_chart(sfc)
+    sub(pou, "body").append(body)
+
+
+def draw_chart(sfc: ast.Sfc) -> tuple[ET.Element, dict[str, str]]:
+    """The `<SFC>` body, and the localId of each element by the keys of `Sfc.layout`."""
+    inline = _inline(sfc)
     chart = _Chart()
     _Layout(sfc, chart, {a.name: a for a in sfc.actions if a.name in inline}).draw()
-    sub(pou, "body").append(chart.body)
+    return chart.body, chart.keys
 
 
 def _inline(sfc: ast.Sfc) -> set[str]:
@@ -198,7 +210,7 @@ class _Layout:
         for step in self.sfc.steps:
             x, y, w, h = self.step_at[step.name]
             attrs = {"name": step.name, "initialStep": str(step.initial).lower()}
-            node = chart.element("step", (x, y), w, h, **attrs)
+            node = chart.element("step", (x, y), w, h, f"step {step.name}", **attrs)
             step_nodes[step.name] = node
             outs[step.name] = _Out(node.attrib["localId"], (x + w / 2, y + h))
         feeders: dict[str, list[_Out]] = {s.name: [] for s in self.sfc.steps}
@@ -264,7 +276,8 @@ class _Layout:
             return  # a transition from no step drawn: nothing to hang it on
         cx, y = self.trans_at[k]
         attrs = {"priority": str(t.priority)} if t.priority is not None else {}
-        node = self.chart.element("transition", (cx - TRANS_W / 2, y), TRANS_W, TRANS_H, **attrs)
+        at = (cx - TRANS_W / 2, y)
+        node = self.chart.element("transition", at, TRANS_W, TRANS_H, f"transition {k}", **attrs)
         wired = [(self.source(n, k, outs), self._input_x(k, n)) for n in t.sources if n in outs]
         sources = [src for src, _ in wired]
         if len(t.sources) > 1:
@@ -307,7 +320,8 @@ class _Layout:
 
     def jump(self, k: int, target: str, src: _Out) -> None:
         x, y, *_ = self.layout.get(f"jump {k} {target}", (src.at[0] - JUMP_W / 2, src.at[1] + 25, 0, 0))
-        node = self.chart.element("jumpStep", (x, y), JUMP_W, JUMP_H, targetName=target)
+        key = f"jump {k} {target}"
+        node = self.chart.element("jumpStep", (x, y), JUMP_W, JUMP_H, key, targetName=target)
         _wire(node, (x + JUMP_W / 2, y), (JUMP_W / 2, 0), [src])
 
     def actions(self, step: ast.Step, step_node: ET.Element) -> None:
@@ -315,7 +329,7 @@ class _Layout:
         size = (ACTIONS_W, ACTION_H * len(step.actions))
         ax, ay, aw, ah = self.layout.get(f"actions {step.name}", (x + w + 40, y, *size))
         aw, ah = aw or size[0], ah or size[1]
-        node = self.chart.element("actionBlock", (ax, ay), aw, ah)
+        node = self.chart.element("actionBlock", (ax, ay), aw, ah, f"actions {step.name}")
         src = _Out(step_node.attrib["localId"], (x + w, y + h / 2))
         rel_y = min(max(y + h / 2 - ay, 0), ah)  # level with the step's action output when it can
         _wire(node, (ax, ay + rel_y), (0, rel_y), [src])

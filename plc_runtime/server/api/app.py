@@ -15,6 +15,7 @@ from plc_runtime.server.api.guard import Guard, Hosts, token_matches
 from plc_runtime.server.api.program_files import Programs
 from plc_runtime.server.limits import BodyLimit
 from plc_runtime.views.flow import LadderViews
+from plc_runtime.views.sfc import ChartViews
 
 ROUTERS = (status.router, programs.router, plc.router, variables.router, tags.router, events.router)
 
@@ -35,6 +36,7 @@ def create_app(runtime: Runtime, token: str, hosts: Hosts) -> FastAPI:
     app.state.runtime = runtime
     app.state.programs = Programs(runtime)
     app.state.ladders = LadderViews(default_library())
+    app.state.charts = ChartViews()
     app.state.token = token
     for router in ROUTERS:
         app.include_router(router)

@@ -13,6 +13,7 @@ from plc_runtime.engine.runtime import Runtime
 from plc_runtime.server.api.guard import TOKEN_ENV, token_matches
 from plc_runtime.server.api.program_files import Programs
 from plc_runtime.views.flow import LadderViews
+from plc_runtime.views.sfc import ChartViews
 
 BEARER = HTTPBearer(auto_error=False, description=f"the runtime's API token ({TOKEN_ENV})")
 
@@ -30,6 +31,10 @@ async def get_ladders(conn: HTTPConnection) -> LadderViews:
     return conn.app.state.ladders
 
 
+async def get_charts(conn: HTTPConnection) -> ChartViews:
+    return conn.app.state.charts
+
+
 async def get_token(conn: HTTPConnection) -> str:
     return conn.app.state.token
 
@@ -37,6 +42,7 @@ async def get_token(conn: HTTPConnection) -> str:
 RuntimeDep = Annotated[Runtime, Depends(get_runtime)]
 ProgramsDep = Annotated[Programs, Depends(get_programs)]
 LaddersDep = Annotated[LadderViews, Depends(get_ladders)]
+ChartsDep = Annotated[ChartViews, Depends(get_charts)]
 TokenDep = Annotated[str, Depends(get_token)]
 
 

@@ -17,6 +17,7 @@ from plc_runtime.loader import UnknownVariable
 from plc_runtime.server import api_models as m
 from plc_runtime.server.tagmap import TagMapError
 from plc_runtime.views.flow import NotLadder
+from plc_runtime.views.sfc import NotChart
 
 Responses = dict[int | str, dict[str, Any]]  # a route's `responses=` (FastAPI's own type)
 NOT_FOUND: Responses = {404: {"model": m.Problem}}
@@ -30,13 +31,14 @@ class UnknownName(LookupError):
 
 
 # The most specific class wins (Starlette looks them up along the exception's MRO): NotLadder is a
-# LookupError but a wrong state, TagMapError a ValueError but a wrong state.
+# LookupError but a wrong state (NotChart too), TagMapError a ValueError but a wrong state.
 STATUS: dict[type[Exception], int] = {
     UnknownVariable: 404,
     UnknownName: 404,
     ValueError: 422,
     RuntimeStateError: 409,
     NotLadder: 409,
+    NotChart: 409,
     TagMapError: 409,
     CompileBusy: 503,
 }

@@ -1,5 +1,5 @@
-"""Programs and online change: /api/programs (texts, errors, the live ladder view), /api/validate,
-/api/deploy."""
+"""Programs and online change: /api/programs (texts, errors, the live ladder and SFC views),
+/api/validate, /api/deploy."""
 
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ from fastapi.responses import JSONResponse
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.lang import ladder
 from plc_runtime.server import api_models as m
-from plc_runtime.server.api.deps import CHANGES, LaddersDep, ProgramsDep, RuntimeDep
+from plc_runtime.server.api.deps import CHANGES, ChartsDep, LaddersDep, ProgramsDep, RuntimeDep
 from plc_runtime.server.api.errors import BAD_VALUE, NOT_FOUND, REFUSED, UNAUTHORIZED, UnknownName
 from plc_runtime.server.api.program_files import Programs
 from plc_runtime.server.api.values import json_value
 from plc_runtime.views.flow import Flow, LadderProgram, NotLadder, program_objects
 from plc_runtime.views.render import render
+from plc_runtime.views.sfc import NotChart, StepState, step_states
 
 router = APIRouter(prefix="/api", tags=["programs"])
 
@@ -60,6 +61,78 @@ def get_ladder(
         generation=runtime.generation,
         svg=render(view.unit, state),
         elements=[_ladder_element(k, rung, el, state) for k, rung, el in view.elements()],
+    )
+
+
+@router.get(
+    "/programs/{path:path}/sfc",
+    response_model=m.SfcOut,
+    responses={**NOT_FOUND, **REFUSED, **BAD_VALUE},
+)
+def get_sfc(
+    runtime: RuntimeDep,
+    programs: ProgramsDep,
+    charts: ChartsDep,
+    path: str,
+    pou: str | None = None,
+    instance: str | None = None,
+) -> m.SfcOut:
+    """An SFC chart of a program file, laid out, with each step's X and T from the current values.
+
+    Read now through the variable access as `<instance>.<STEP>.X` / `.T` (the scan is not
+    involved); `pou` picks one of the file's charts (default: the first), `instance` one of several
+    instances of the PROGRAM (default: the first)."""
+    key = programs.key(path)
+    loaded = runtime.loaded
+    try:
+        found = charts.get(loaded.app.compiled, key)
+    except NotChart as exc:
+        raise NotChart(str(exc).replace(key, path)) from None  # the file as the client names it
+    names = [c.pou for c in found]
+    chart = next((c for c in found if pou is None or c.pou == pou.strip().upper()), None)
+    if chart is None:
+        raise UnknownName(f"no SFC chart '{pou}' in {path} (charts: {', '.join(names)})")
+    objects = program_objects(loaded.instance, chart.pou) if chart.kind == "PROGRAM" else {}
+    chosen = next((n for n in objects if instance is None or n == instance.strip().upper()), None)
+    if instance is not None and chosen is None:
+        known = ", ".join(objects) or "none"
+        raise UnknownName(f"no running instance '{instance}' of {chart.pou} (instances: {known})")
+    states = step_states(chart, loaded.instance, chosen) if chosen else {}
+    unknown = next((s.why for s in states.values() if s.why), "")
+    if chosen is None:
+        detail = _not_running(
+            chart.pou, chart.kind, "which steps are active", "its steps are drawn without their flags"
+        )
+    else:
+        detail = unknown
+    steps = [
+        m.SfcStepOut(
+            **vars(box),
+            active=(st := states.get(box.name, StepState(None, None))).active,
+            elapsed=st.elapsed,
+            elapsed_us=st.elapsed_us,
+            detail=st.why,
+        )
+        for box in chart.steps
+    ]
+    return m.SfcOut(
+        path=path,
+        pou=chart.pou,
+        pous=names,
+        kind=chart.kind,
+        instance=chosen,
+        instances=list(objects),
+        live=chosen is not None,
+        detail=detail,
+        generation=runtime.generation,
+        width=chart.width,
+        height=chart.height,
+        steps=steps,
+        transitions=[m.SfcTransitionOut.model_validate(t, from_attributes=True) for t in chart.transitions],
+        actions=[m.SfcActionBlockOut.model_validate(a, from_attributes=True) for a in chart.actions],
+        bars=[m.SfcBarOut.model_validate(b, from_attributes=True) for b in chart.bars],
+        jumps=[m.SfcJumpOut.model_validate(j, from_attributes=True) for j in chart.jumps],
+        wires=chart.wires,
     )
 
 
@@ -112,12 +185,13 @@ def _program(runtime: Runtime, programs: Programs, name: str) -> m.ProgramOut:
 
 
 def _not_live(view: LadderProgram) -> str:
-    if view.kind == "PROGRAM":
-        return f"PROGRAM {view.pou} has no running instance, so its rungs are drawn without power"
-    return (
-        f"{view.pou} is a {view.kind}: its power flow depends on the call, so its rungs are drawn "
-        "without power; open the program that calls it"
-    )
+    return _not_running(view.pou, view.kind, "its power flow", "its rungs are drawn without power")
+
+
+def _not_running(pou: str, kind: str, state: str, drawn: str) -> str:
+    if kind == "PROGRAM":
+        return f"PROGRAM {pou} has no running instance, so {drawn}"
+    return f"{pou} is a {kind}: {state} depends on the call, so {drawn}; open the program that calls it"
 
 
 def _ladder_element(

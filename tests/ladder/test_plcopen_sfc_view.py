@@ -1,0 +1,141 @@
+"""The SFC live view: a chart's layout (views/sfc.py) and GET /api/programs/{path}/sfc against a real
+lockstep Runtime, its step flags read as `<instance>.<STEP>.X` / `.T`.
+
+Until the engine runs charts, the flags here are real variables the test writes: the chart POU
+declares, for each step, a variable of the step's name whose members are X and T (the contract the
+engine keeps). Once the engine declares the flags itself, these declarations go and the test drives
+the chart by its transitions instead.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from plc_runtime.engine.runtime import Runtime
+from plc_runtime.lang import ast
+from plc_runtime.project import load_project
+from plc_runtime.views.sfc import layout
+from tests.api.client import api_client
+from tests.ladder.test_plcopen_sfc import MIXER, VARS, project, textual_chart
+
+FLAGS = "TYPE STEPFLAGS : STRUCT X : BOOL; T : TIME; END_STRUCT; END_TYPE\n"
+CONFIG = "CONFIGURATION C\nRESOURCE R ON PLC\nTASK T (INTERVAL := T#10ms);\n"
+CONFIG += "PROGRAM mix WITH T : MIXER;\nEND_RESOURCE\nEND_CONFIGURATION\n"
+STEP_VARS = "".join(
+    f'<variable name="{s}"><type><derived name="STEPFLAGS"/></type></variable>'
+    for s in ("Idle", "Fill", "Heat", "Stir", "Drain")
+)
+CHART = project(MIXER.replace(VARS, VARS.replace("</localVars>", STEP_VARS + "</localVars>")))
+
+
+def test_the_layout_has_every_shape_of_the_chart():
+    chart = layout(textual_chart())
+    assert [(s.name, s.initial) for s in chart.steps] == [
+        ("S0", True),
+        ("S1", False),
+        ("S2", False),
+        ("S3", False),
+        ("S4", False),
+    ]
+    assert [(t.index, t.condition, t.targets) for t in chart.transitions] == [
+        (0, "a", ["S1"]),
+        (1, "b", ["S2", "S3"]),
+        (2, "c", ["S0"]),
+        (3, "d", ["S4"]),
+        (4, "e", ["S0"]),
+    ]
+    assert sorted(b.kind for b in chart.bars) == [
+        "selectionDivergence",
+        "simultaneousConvergence",
+        "simultaneousDivergence",
+    ]
+    assert sorted(j.target for j in chart.jumps) == ["S0", "S0"]
+    (block,) = chart.actions
+    assert (block.step, [(r.action, r.qualifier) for r in block.rows]) == ("S1", [("RUN", "S")])
+    tops = {(s.x + s.w / 2, s.y) for s in chart.steps}
+    ends = {tuple(w[0]) for w in chart.wires}
+    assert len(tops & ends) == 4  # every step but the initial one has a wire into its top
+    for shape in [*chart.steps, *chart.actions, *chart.jumps]:
+        assert 0 <= shape.x and shape.x + shape.w <= chart.width and shape.y + shape.h <= chart.height
+
+
+def test_a_pou_without_a_chart_has_no_layout():
+    at = textual_chart().span
+    with pytest.raises(LookupError, match="P is not an SFC chart"):
+        layout(ast.Pou("PROGRAM", "P", None, [], [], at))
+
+
+@pytest.fixture
+def rt(tmp_path):
+    files = {"chart.xml": CHART, "main.st": FLAGS + CONFIG}
+    for name, text in files.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    listed = ", ".join(f'"{name}"' for name in files)
+    (tmp_path / "project.toml").write_text(f'name = "sfc"\nprograms = [{listed}]\n', encoding="utf-8")
+    runtime = Runtime.from_project(load_project(tmp_path / "project.toml"), lockstep=True)
+    yield runtime
+    runtime.close()
+
+
+@pytest.fixture
+def client(rt):
+    with api_client(rt) as client:
+        assert client.post("/api/plc/run").status_code == 200
+        rt.run_for(0.02)
+        yield client
+
+
+def flags(view: dict) -> dict[str, tuple[object, object]]:
+    return {s["name"]: (s["active"], s["elapsed"]) for s in view["steps"]}
+
+
+def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
+    view = client.get("/api/programs/chart.xml/sfc").json()
+    assert (view["pou"], view["pous"], view["kind"]) == ("MIXER", ["MIXER"], "PROGRAM")
+    assert (view["instance"], view["instances"], view["live"], view["detail"]) == ("MIX", ["MIX"], True, "")
+    assert flags(view)["FILL"] == (False, "T#0s")
+    step = next(s for s in view["steps"] if s["name"] == "IDLE")
+    assert (step["initial"], step["x"], step["y"], step["w"], step["h"]) == (True, 241, 14, 90, 34)
+    assert [t["condition"] for t in view["transitions"]][:3] == [
+        "(start AND NOT (stop))",
+        "stop",
+        "(level > 90.0)",
+    ]
+    assert view["transitions"][2]["name"] == "FULL"
+    assert view["actions"][0]["rows"][1] == {
+        "action": "ALARM", "qualifier": "L", "duration": "T#2s", "indicator": "horn",
+    }  # fmt: skip
+
+    assert client.put("/api/variables/mix.Fill.X", json={"value": True}).status_code == 202
+    assert client.put("/api/variables/mix.Fill.T", json={"value": "T#1s500ms"}).status_code == 202
+    rt.run_for(0.02)
+    view = client.get("/api/programs/chart.xml/sfc").json()
+    assert flags(view)["FILL"] == (True, "T#1s500ms")
+    assert next(s for s in view["steps"] if s["name"] == "FILL")["elapsed_us"] == 1_500_000
+    assert flags(view)["IDLE"] == (False, "T#0s")
+
+
+def test_steps_without_flags_are_unknown(tmp_path):
+    (tmp_path / "chart.xml").write_text(project(MIXER), encoding="utf-8")
+    (tmp_path / "project.toml").write_text('name = "sfc"\nprograms = ["chart.xml"]\n', encoding="utf-8")
+    rt = Runtime.from_project(load_project(tmp_path / "project.toml"), lockstep=True)
+    try:
+        with api_client(rt) as client:
+            view = client.get("/api/programs/chart.xml/sfc").json()
+            assert view["live"] is True and all(s["active"] is None for s in view["steps"])
+            assert view["detail"].startswith("IDLE.X cannot be read (")
+    finally:
+        rt.close()
+
+
+def test_refusals_are_one_sentence(client):
+    st = client.get("/api/programs/main.st/sfc")
+    assert (st.status_code, st.json()) == (409, {"detail": "main.st holds no SFC chart"})
+    other = client.get("/api/programs/chart.xml/sfc?pou=nope")
+    assert (other.status_code, other.json()) == (
+        404,
+        {"detail": "no SFC chart 'nope' in chart.xml (charts: MIXER)"},
+    )
+    missing = client.get("/api/programs/chart.xml/sfc?instance=left")
+    assert missing.status_code == 404
+    assert missing.json() == {"detail": "no running instance 'left' of MIXER (instances: MIX)"}
