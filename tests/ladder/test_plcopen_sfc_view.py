@@ -56,7 +56,7 @@ def test_the_layout_has_every_shape_of_the_chart():
     ends = {tuple(w[0]) for w in chart.wires}
     assert len(tops & ends) == 4  # every step but the initial one has a wire into its top
     for shape in [*chart.steps, *chart.actions, *chart.jumps]:
-        assert 0 <= shape.x and shape.x + shape.w <= chart.width and shape.y + shape.h <= chart.height
+        assert shape.x >= 0 and shape.x + shape.w <= chart.width and shape.y + shape.h <= chart.height
 
 
 def test_a_pou_without_a_chart_has_no_layout():
