@@ -146,6 +146,13 @@ def ladder_route(name: str, instance: str | None = None) -> str:
     return f"{program_route(name)}/ladder{query}"
 
 
+def sfc_route(name: str, pou: str | None = None, instance: str | None = None) -> str:
+    """The runtime's live SFC view of a program file: one chart (`pou`) of one instance."""
+    pairs = [(k, v) for k, v in (("pou", pou), ("instance", instance)) if v]
+    query = "&".join(f"{k}={quote(v, safe='')}" for k, v in pairs)
+    return f"{program_route(name)}/sfc" + (f"?{query}" if query else "")
+
+
 def forced_route(path: str) -> str:
     """The runtime's route of one forced variable: the path quoted whole, never a dot segment."""
     if path in (".", ".."):

@@ -1,4 +1,4 @@
-"""The PLC through the engineering API: status, programs and their ladder views, validate and deploy,
+"""The PLC through the engineering API: status, programs and their ladder and SFC views, validate and deploy,
 run/stop/restart, forcing. The API's answers are passed through; the HMI adds roles and the audit."""
 
 from __future__ import annotations
@@ -11,7 +11,14 @@ from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse
 
 from hmi_web.audit import Audit
-from hmi_web.engineering import EngineeringClient, forced_route, ladder_route, program_path, program_route
+from hmi_web.engineering import (
+    EngineeringClient,
+    forced_route,
+    ladder_route,
+    program_path,
+    program_route,
+    sfc_route,
+)
 from hmi_web.errors import BadPath, NotConfigured, NotFound, Unreachable
 from hmi_web.models import HmiSourcesIn, HmiValueIn, problems
 from hmi_web.routes.deps import AuditDep, Engineer, EngineeringDep, HmiDep, Viewer
@@ -92,6 +99,16 @@ async def plc_ladder(
     path: str, _: Viewer, hmi: HmiDep, api: Api, instance: str | None = None
 ) -> JSONResponse:
     return await api.proxy("GET", ladder_route(await _program_file(path, hmi, api), instance))
+
+
+@router.get(
+    "/api/plc/programs/{path:path}/sfc",
+    responses=_passed("GET /api/programs/{path}/sfc", 400, 401, 404, 409, 422),
+)
+async def plc_sfc(
+    path: str, _: Viewer, hmi: HmiDep, api: Api, pou: str | None = None, instance: str | None = None
+) -> JSONResponse:
+    return await api.proxy("GET", sfc_route(await _program_file(path, hmi, api), pou, instance))
 
 
 @router.get(

@@ -170,7 +170,8 @@ def layout(pou: ast.Pou) -> ChartLayout:
             )
             bar = TransitionBar(k, t.name, condition, t.priority, t.sources, t.targets, x + w / 2, y)
             drawn.transitions.append(bar)
-            text_w = 20 + CONDITION_W * len((t.name or "") + " " + condition)
+            label = f"{t.name or ''}: {condition}  (priority {t.priority})"  # as long as the browser's
+            text_w = 20 + CONDITION_W * len(label)
         elif tag == "actionBlock":
             name = key.split(" ", 1)[1]
             rows = [

@@ -103,7 +103,8 @@ def test_the_program_proxy_forwards_only_files_of_the_project(hmi_client):
     c = hmi_client
     login(c, "ada")
     for path in ("..%2Fvariables", "..%2F..%2Fopenapi.json", "%2E%2E%2Fvariables", "a%2F..%2F..%2Fstatus"):
-        for route in (f"/api/plc/programs/{path}", f"/api/plc/programs/{path}/ladder"):
+        views = (f"/api/plc/programs/{path}/ladder", f"/api/plc/programs/{path}/sfc")
+        for route in (f"/api/plc/programs/{path}", *views):
             response = c.get(route)
             assert response.status_code == 400, (route, response.text)
             assert response.json()["detail"].endswith("leaves the project's program files")

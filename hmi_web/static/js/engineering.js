@@ -1,12 +1,13 @@
 // Engineering: PLC state and commands, per-task cycle statistics, the program source with its
-// errors (file:line:col), validate and deploy through the runtime's online change, forcing, and the
-// live power flow of the ladder programs.
+// errors (file:line:col), validate and deploy through the runtime's online change, forcing, the
+// live power flow of the ladder programs and the live steps of the SFC charts.
 
 import { del, enc, get, post, put } from "./api.js";
 import { action, h, toast } from "./dom.js";
 import { createEditor } from "./editor.js";
 import { createLadderView } from "./ladder.js";
 import { createPanelMimic } from "./panel.js";
+import { createSfcView } from "./sfc.js";
 import * as live from "./live.js";
 import { can } from "./session.js";
 
@@ -94,6 +95,7 @@ export function mountEngineering(root) {
   });
 
   const ladder = createLadderView({ visible: () => !root.hidden && !document.hidden });
+  const sfc = createSfcView({ visible: () => !root.hidden && !document.hidden });
   // on the panel bench the panel's mimic stands beside the live ladder: press Start, watch the rung
   const beside = h("div", { class: "wide ladder-beside" }, ladder.root);
   get("/api/mimic").then(
@@ -183,6 +185,7 @@ export function mountEngineering(root) {
     renderDiagnostics();
     ladder.setFiles(paths);
     ladder.start();
+    sfc.setFiles(paths);
   };
 
   // a refused validate/deploy answers 422 {detail, diagnostics}: shown in the list, not as a failure
@@ -317,6 +320,7 @@ export function mountEngineering(root) {
       ),
     ),
     beside,
+    sfc.root,
     h(
       "div",
       { class: "panel wide" },
@@ -365,6 +369,7 @@ export function mountEngineering(root) {
       editor.readOnly = !can("engineer");
       poll();
       ladder.start();
+      sfc.start();
       if (!loaded) {
         loaded = true;
         await Promise.all([loadPrograms(), refreshForced()]).catch((err) => toast(err.message, { error: true }));
