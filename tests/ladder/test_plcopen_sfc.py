@@ -349,3 +349,40 @@ def test_a_function_cannot_be_a_chart():
     assert [(d.code, d.message) for d in diags.items] == [
         ("E121", "FUNCTION F has an SFC body: only programs and function blocks can be charts")
     ]
+
+
+# What TC6 v2.01 (tc6_xml_v201.xsd) requires of the SFC elements the export writes: the order of
+# their children and their required attributes, connection points included.
+SCHEMA = {
+    "step": (("position", "connectionPointIn", "connectionPointOut", "connectionPointOutAction"), ("name",)),
+    "transition": (("position", "connectionPointIn", "connectionPointOut", "condition"), ()),
+    "selectionDivergence": (("position", "connectionPointIn", "connectionPointOut"), ()),
+    "selectionConvergence": (("position", "connectionPointIn", "connectionPointOut"), ()),
+    "simultaneousDivergence": (("position", "connectionPointIn", "connectionPointOut"), ()),
+    "simultaneousConvergence": (("position", "connectionPointIn", "connectionPointOut"), ()),
+    "jumpStep": (("position", "connectionPointIn"), ("targetName",)),
+    "actionBlock": (("position", "connectionPointIn", "action"), ()),
+}
+NAMED_OUTPUTS = ("step", "selectionDivergence", "simultaneousDivergence")  # formalParameter required
+
+
+@pytest.mark.parametrize("source", ["beremiz", "text"])
+def test_the_export_has_what_the_tc6_schema_requires(source):
+    unit = load(project(MIXER))[0] if source == "beremiz" else ast.Unit("chart.st", [textual_chart()])
+    body = ET.fromstring(export([unit], LIBRARY)).find(".//p:SFC", NS)
+    ids = [el.get("localId") for el in body.iter() if el.get("localId") is not None]
+    assert all(i.isdigit() for i in ids) and len(ids) == len(set(ids))
+    for el in body:
+        tag = el.tag.split("}")[1]
+        order, required = SCHEMA[tag]
+        children = [c.tag.split("}")[1] for c in el]
+        assert children == sorted(children, key=order.index), (tag, children)
+        assert all(el.get(a) for a in required), (tag, el.attrib)
+        for out in el:
+            if out.tag.endswith("connectionPointOut") or out.tag.endswith("connectionPointOutAction"):
+                assert (out.get("formalParameter") is not None) == (tag in NAMED_OUTPUTS), tag
+        for action in el.iterfind("p:action", NS):
+            assert action.get("localId") and action[0].tag.endswith("relPosition")
+        condition = el.find("p:condition", NS)
+        if condition is not None and condition[0].tag.endswith("inline"):
+            assert condition[0].get("name") is not None

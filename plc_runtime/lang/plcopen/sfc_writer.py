@@ -75,8 +75,12 @@ def _wire(node: ET.Element, at: Point, rel: Point, sources: list[_Out]) -> None:
             sub(link, "position", x=_n(px), y=_n(py))
 
 
-def _out(node: ET.Element, rel: Point, tag: str = "connectionPointOut") -> None:
-    sub(sub(node, tag), "relPosition", x=_n(rel[0]), y=_n(rel[1]))
+def _out(node: ET.Element, rel: Point, tag: str = "connectionPointOut", **attrs: str) -> None:
+    sub(sub(node, tag, **attrs), "relPosition", x=_n(rel[0]), y=_n(rel[1]))
+
+
+# the schema requires a formalParameter on a step's and a divergence's outputs (Beremiz writes "")
+PIN = {"formalParameter": ""}
 
 
 def _st(holder: ET.Element, text: str) -> None:
@@ -232,9 +236,9 @@ class _Layout:
             step = next(s for s in self.sfc.steps if s.name == name)
             if sources:
                 _wire(node, (x + w / 2, y), (w / 2, 0), sources)
-            _out(node, (w / 2, h))
+            _out(node, (w / 2, h), **PIN)
             if step.actions:
-                _out(node, (w, h / 2), "connectionPointOutAction")
+                _out(node, (w, h / 2), "connectionPointOutAction", **PIN)
                 self.actions(step, node)
 
     def divergence(self, name: str, outs: dict[str, _Out]) -> None:
@@ -251,7 +255,7 @@ class _Layout:
         node = self.chart.element("selectionDivergence", (left, bar_y), right - left, 1)
         _wire(node, (src.at[0], bar_y), (src.at[0] - left, 0), [src])
         for bx in branches:
-            _out(node, (bx - left, 1))
+            _out(node, (bx - left, 1), **PIN)
         for k, bx in zip(leaving, branches, strict=True):
             self.branches[(name, k)] = _Out(node.attrib["localId"], (bx, bar_y + 1))
 
@@ -315,7 +319,7 @@ class _Layout:
         node = self.chart.element("simultaneousDivergence", (x, y), (branches - 1) * COLUMN, 3)
         _wire(node, (x, y), (0, 0), [src])
         for m in range(branches):
-            _out(node, (m * COLUMN, 3))
+            _out(node, (m * COLUMN, 3), **PIN)
         return _Out(node.attrib["localId"], (x, y + 3))
 
     def jump(self, k: int, target: str, src: _Out) -> None:
