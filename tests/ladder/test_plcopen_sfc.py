@@ -67,7 +67,8 @@ MIXER = f"""
   <transitions>
     <transition name="Full"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
       </transition>
-    <transition name="Done"><body><ST><xhtml:p><![CDATA[Done := HEAT.T > T#5s;]]></xhtml:p></ST>
+    <transition name="Done"><body><ST>
+      <xhtml:p><![CDATA[Done := FALSE; IF HEAT.T > T#5s THEN Done := TRUE; END_IF;]]></xhtml:p></ST>
       </body></transition>
   </transitions>
   <body><SFC>
@@ -187,7 +188,13 @@ def test_a_beremiz_style_chart_becomes_steps_transitions_and_actions():
         (None, ["IDLE"], ["FILL"], None, "(start AND NOT (stop))"),
         (None, ["IDLE"], ["IDLE"], 1, "stop"),
         ("FULL", ["FILL"], ["HEAT", "STIR"], None, "(level > 90.0)"),
-        ("DONE", ["HEAT", "STIR"], ["DRAIN"], None, ["Done := (HEAT.T > T#5s);"]),
+        (
+            "DONE",
+            ["HEAT", "STIR"],
+            ["DRAIN"],
+            None,
+            ["Done := FALSE;", "IF (HEAT.T > T#5s) THEN", "    Done := TRUE;", "END_IF;"],
+        ),
         (None, ["DRAIN"], ["IDLE"], None, "NOT (full)"),  # the contact on the rail
     ]
     fill = sfc.steps[1]
@@ -218,6 +225,94 @@ def test_export_then_import_gives_the_same_chart_where_the_editor_drew_it():
     assert [a.get("name") for a in pou.iterfind("p:actions/p:action", NS)] == ["OPEN", "ALARM"]
     inline_actions = pou.findall(".//p:actionBlock/p:action/p:inline", NS)
     assert len(inline_actions) == 1  # FILL_INLINE1 goes back inside FILL's block
+
+
+# In the shape of Beremiz's traffic-light example: a named transition with an FBD body (NOT into an
+# outVariable of its name) used by two transitions, an action with an LD body, and BOOL variables
+# set and reset as actions.
+LIGHTS = f"""
+<pou name="Lights" pouType="functionBlock">{VARS}
+  <actions>
+    <action name="Blink"><body><LD>
+      <leftPowerRail localId="1" height="40" width="3"><position x="50" y="120"/>
+        <connectionPointOut formalParameter=""><relPosition x="3" y="20"/></connectionPointOut>
+          </leftPowerRail>
+      <contact localId="2" height="15" width="21" negated="true"><position x="120" y="132"/>
+        {wire("1")}<connectionPointOut><relPosition x="21" y="8"/></connectionPointOut>
+          <variable>horn</variable>
+      </contact>
+      <coil localId="3" height="15" width="21"><position x="200" y="132"/>
+        {wire("2")}<connectionPointOut><relPosition x="21" y="8"/></connectionPointOut>
+          <variable>horn</variable>
+      </coil>
+    </LD></body></action>
+  </actions>
+  <transitions>
+    <transition name="Halt"><body><FBD>
+      <block localId="42" width="59" height="53" typeName="NOT" executionOrderId="0">
+        <position x="237" y="31"/>
+        <inputVariables><variable formalParameter="IN">{wire("43")}</variable></inputVariables>
+        <inOutVariables/>
+        <outputVariables><variable formalParameter="OUT">
+          <connectionPointOut><relPosition x="59" y="36"/></connectionPointOut></variable></outputVariables>
+      </block>
+      <inVariable localId="43" height="39" width="164" executionOrderId="0" negated="false">
+        <position x="38" y="48"/><connectionPointOut><relPosition x="164" y="19"/></connectionPointOut>
+        <expression>start</expression></inVariable>
+      <outVariable localId="44" height="40" width="46" executionOrderId="0" negated="false">
+        <position x="351" y="47"/><connectionPointIn><relPosition x="0" y="20"/>
+        <connection refLocalId="42" formalParameter="OUT"/></connectionPointIn><expression>Halt</expression>
+      </outVariable>
+    </FBD></body></transition>
+  </transitions>
+  <body><SFC>
+    <step localId="1" height="37" width="121" name="Standstill" initialStep="true">
+      <position x="509" y="31"/>
+      <connectionPointOut formalParameter=""><relPosition x="60" y="37"/></connectionPointOut></step>
+    <actionBlock localId="8" width="231" height="60"><position x="711" y="34"/>{wire("1")}
+      <action localId="0" qualifier="P"><relPosition x="0" y="0"/>
+        <inline><ST><xhtml:p><![CDATA[valve := 1;]]></xhtml:p></ST></inline></action>
+      <action localId="0"><relPosition x="0" y="0"/><reference name="Blink"/></action>
+      <action localId="0" qualifier="R"><relPosition x="0" y="0"/><reference name="valve"/></action>
+    </actionBlock>
+    <transition localId="2" height="2" width="20"><position x="559" y="222"/>{wire("1")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut>{inline("start")}</transition>
+    <step localId="3" height="30" width="118" name="Orange"><position x="510" y="250"/>{wire("2")}
+      <connectionPointOut formalParameter=""><relPosition x="59" y="30"/></connectionPointOut></step>
+    <transition localId="16" height="2" width="20"><position x="405" y="377"/>{wire("3")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>
+        <reference name="Halt"/></condition>
+    </transition>
+    <step localId="4" height="30" width="118" name="Red"><position x="510" y="400"/>{wire("16")}
+      <connectionPointOut formalParameter=""><relPosition x="59" y="30"/></connectionPointOut></step>
+    <transition localId="17" height="2" width="20"><position x="405" y="460"/>{wire("4")}
+      <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>
+        <reference name="Halt"/></condition>
+    </transition>
+    <jumpStep localId="5" height="13" width="12" targetName="Standstill"><position x="409" y="490"/>
+      {wire("17")}</jumpStep>
+  </SFC></body>
+</pou>"""
+
+
+def test_a_named_transition_drawn_in_fbd_is_its_condition_wherever_it_is_used():
+    unit, diags = load(project(LIGHTS))
+    assert not diags.items
+    sfc = unit.pous[0].sfc
+    assert transitions(sfc) == [
+        (None, ["STANDSTILL"], ["ORANGE"], None, "start"),
+        ("HALT", ["ORANGE"], ["RED"], None, "NOT (start)"),
+        (None, ["RED"], ["STANDSTILL"], None, "NOT (start)"),  # the same condition, once named
+    ]
+    actions = [(a.action, a.qualifier) for a in sfc.steps[0].actions]
+    assert actions == [("STANDSTILL_INLINE1", "P"), ("BLINK", "N"), ("VALVE", "R")]  # a BOOL as action
+    blink = next(a for a in sfc.actions if a.name == "BLINK")
+    assert st_text.statements(blink.body) == ["horn := NOT (horn);"]
+    xml = export([unit], LIBRARY)
+    again, diags = load(xml, "again.xml")
+    assert not diags.items and shape(again.pous[0]) == shape(unit.pous[0])
+    names = [t.get("name") for t in ET.fromstring(xml).iterfind(".//p:transitions/p:transition", NS)]
+    assert names == ["HALT"]
 
 
 def expression(text: str) -> ast.Expr:

@@ -81,6 +81,7 @@ class _Chart:
                     self.after.setdefault(link.attrs.get("refLocalId", ""), []).append(n)
         self.graph: Graph | None = None
         self.inline: dict[str, ast.Action] = {}  # the actions written inside action blocks
+        self.used: set[str] = set()  # the named transitions referenced so far
 
     def error(self, node: Node, message: str) -> None:
         self.texts.diags.error(node.span, message, "E121")
@@ -262,7 +263,11 @@ class _Chart:
                 known = ", ".join(named) or "none"
                 self.error(part, f"no transition '{name}' among the POU's <transitions> ({known})")
                 return name, ast.Literal(part.span, False, "BOOL"), []
-            return (name, *self.named(name, target))
+            condition, body = self.named(name, target)
+            if condition is not None and name in self.used:  # used again: the same condition, unnamed
+                return None, condition, []
+            self.used.add(name)
+            return name, condition, body
         if part.tag == "connectionPointIn":
             if self.graph is None:
                 self.graph = Graph(self.texts.expr, self.texts.diags, self.pou, self.body)
@@ -271,8 +276,9 @@ class _Chart:
         return None, ast.Literal(part.span, False, "BOOL"), []
 
     def named(self, name: str, node: Node) -> tuple[ast.Expr | None, list[ast.Stmt]]:
-        """A `<transitions>` entry: ST `:= expr;` (as Beremiz saves it) or an expression is the
-        condition; ST statements, or an LD/FBD network, assign the transition's name."""
+        """A `<transitions>` entry: ST `:= expr;` (as Beremiz saves it), an expression, or a body
+        that only assigns the transition's name is the condition; other ST statements, or an
+        LD/FBD network, assign the transition's name."""
         body = node.child("body")
         lang = body.children[0] if body is not None and body.children else None
         if lang is not None and lang.tag == "ST":
@@ -281,7 +287,11 @@ class _Chart:
                 return self.texts.expr(text[2:].strip().removesuffix(";"), lang.span), []
             if _is_expression(text, self.texts.path):
                 return self.texts.expr(text, lang.span), []
-        return None, self.body_statements(node, f"transition '{name}'")
+        statements = self.body_statements(node, f"transition '{name}'")
+        match statements:  # an LD/FBD network into a coil or variable of the name, as Beremiz reads it
+            case [ast.Assign(target=ast.Name(name=assigned), value=value)] if assigned == name:
+                return value, []
+        return None, statements
 
 
 def _is_expression(text: str, path: str) -> bool:

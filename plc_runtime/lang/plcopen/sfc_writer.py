@@ -98,8 +98,10 @@ def write_chart(pou: ET.Element, sfc: ast.Sfc) -> None:
                 "\n".join(st_text.statements(action.body)),
             )
     transitions = sub(pou, "transitions")
+    written: set[str] = set()  # a name the chart uses twice has one entry
     for t in sfc.transitions:
-        if t.name is not None:
+        if t.name is not None and t.name not in written:
+            written.add(t.name)
             text = f":= {st_text.expr(t.condition)};" if t.condition is not None else ""
             text = text or "\n".join(st_text.statements(t.body))
             _st(sub(sub(transitions, "transition", name=t.name), "body"), text)

@@ -22,7 +22,8 @@
   <transitions>
     <transition name="Full"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
       </transition>
-    <transition name="Done"><body><ST><xhtml:p><![CDATA[Done := HEAT.T > T#5s;]]></xhtml:p></ST>
+    <transition name="Done"><body><ST>
+      <xhtml:p><![CDATA[Done := FALSE; IF HEAT.T > T#5s THEN Done := TRUE; END_IF;]]></xhtml:p></ST>
       </body></transition>
   </transitions>
   <body><SFC>
