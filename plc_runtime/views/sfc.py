@@ -21,8 +21,10 @@ from plc_runtime.lang.diagnostics import Diagnostics
 from plc_runtime.lang.parser import parse
 from plc_runtime.lang.plcopen.sfc_writer import draw_chart
 from plc_runtime.lang.plcopen.tree import NS
+from plc_runtime.lang.types import FbT
 from plc_runtime.lang.values import format_time
 from plc_runtime.loader import Instance, UnknownVariable
+from plc_runtime.views.flow import program_objects
 
 MARGIN = 20  # around the chart
 CONDITION_W = 7  # px per character of a transition's condition, written right of its bar
@@ -216,10 +218,35 @@ def chart_pous(compiled: Compiled, path: str) -> list[ast.Pou]:
     return pous
 
 
-def step_states(chart: ChartLayout, instance: Instance, program: str) -> dict[str, StepState]:
-    """Each step's X and T in program instance `program`, read as the variables `<program>.<STEP>.X`
-    and `.T` (just `<STEP>.X` when the project has no configuration and names variables alone)."""
-    prefix = "" if instance.relative else f"{program}."
+def chart_instances(chart: ChartLayout, instance: Instance) -> list[str]:
+    """Where the chart runs: a PROGRAM's instances by name, a FUNCTION_BLOCK's by variable path
+    (`MAIN.LIGHTS`), in the order the variables are listed."""
+    if chart.kind == "PROGRAM":
+        return list(program_objects(instance, chart.pou))
+    found: list[str] = []
+    seen: set[str] = set()
+    for entry in instance.variables():
+        parts = entry.path.split(".")
+        for k in range(1, len(parts)):
+            path = ".".join(parts[:k])
+            if path in seen:
+                continue
+            seen.add(path)
+            try:
+                t = instance.type_of(path)
+            except UnknownVariable:  # a program instance's name is no variable
+                continue
+            if isinstance(t, FbT) and t.name.upper() == chart.pou:
+                found.append(path)
+    return found
+
+
+def step_states(chart: ChartLayout, instance: Instance, where: str) -> dict[str, StepState]:
+    """Each step's X and T in the instance at `where` (a program instance or an FB instance's
+    path), read as the variables `<where>.<STEP>.X` and `.T` (just `<STEP>.X` for a program
+    when the project has no configuration and names variables alone)."""
+    alone = instance.relative and chart.kind == "PROGRAM"
+    prefix = "" if alone else f"{where}."
     states = {}
     for step in chart.steps:
         try:
@@ -241,6 +268,7 @@ class ChartViews:
 
     def __init__(self) -> None:
         self._views: dict[str, tuple[Compiled, list[ChartLayout]]] = {}
+        self._instances: dict[str, tuple[Compiled, list[str]]] = {}
         self._lock = threading.Lock()
 
     def get(self, compiled: Compiled, path: str) -> list[ChartLayout]:
@@ -249,4 +277,13 @@ class ChartViews:
             if cached is None or cached[0] is not compiled:
                 cached = (compiled, [layout(p) for p in chart_pous(compiled, path)])
                 self._views[path] = cached
+            return cached[1]
+
+    def instances(self, compiled: Compiled, chart: ChartLayout, instance: Instance) -> list[str]:
+        """`chart_instances`, found once per deploy (a FUNCTION_BLOCK's search walks every variable)."""
+        with self._lock:
+            cached = self._instances.get(chart.pou)
+            if cached is None or cached[0] is not compiled:
+                cached = (compiled, chart_instances(chart, instance))
+                self._instances[chart.pou] = cached
             return cached[1]

@@ -16,7 +16,7 @@ from plc_runtime.lang import ast
 from plc_runtime.project import load_project
 from plc_runtime.views.sfc import layout
 from tests.api.client import api_client
-from tests.ladder.test_plcopen_sfc import MIXER, VARS, project, textual_chart
+from tests.ladder.test_plcopen_sfc import LIGHTS, MIXER, VARS, project, textual_chart
 
 FLAGS = "TYPE STEPFLAGS : STRUCT X : BOOL; T : TIME; END_STRUCT; END_TYPE\n"
 CONFIG = "CONFIGURATION C\nRESOURCE R ON PLC\nTASK T (INTERVAL := T#10ms);\n"
@@ -26,6 +26,30 @@ STEP_VARS = "".join(
     for s in ("Idle", "Fill", "Heat", "Stir", "Drain")
 )
 CHART = project(MIXER.replace(VARS, VARS.replace("</localVars>", STEP_VARS + "</localVars>")))
+LIGHT_VARS = "".join(
+    f'<variable name="{s}"><type><derived name="STEPFLAGS"/></type></variable>'
+    for s in ("Standstill", "Orange", "Red")
+)
+LIGHTS_CHART = project(LIGHTS.replace(VARS, VARS.replace("</localVars>", LIGHT_VARS + "</localVars>")))
+ROAD = """PROGRAM ROAD
+VAR north, south : LIGHTS; END_VAR
+north(); south();
+END_PROGRAM
+CONFIGURATION C
+RESOURCE R ON PLC
+TASK T (INTERVAL := T#10ms);
+PROGRAM road WITH T : ROAD;
+END_RESOURCE
+END_CONFIGURATION
+"""
+
+
+def make_runtime(tmp_path, files: dict[str, str]) -> Runtime:
+    for name, text in files.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    listed = ", ".join(f'"{name}"' for name in files)
+    (tmp_path / "project.toml").write_text(f'name = "sfc"\nprograms = [{listed}]\n', encoding="utf-8")
+    return Runtime.from_project(load_project(tmp_path / "project.toml"), lockstep=True)
 
 
 def test_the_layout_has_every_shape_of_the_chart():
@@ -67,12 +91,7 @@ def test_a_pou_without_a_chart_has_no_layout():
 
 @pytest.fixture
 def rt(tmp_path):
-    files = {"chart.xml": CHART, "main.st": FLAGS + CONFIG}
-    for name, text in files.items():
-        (tmp_path / name).write_text(text, encoding="utf-8")
-    listed = ", ".join(f'"{name}"' for name in files)
-    (tmp_path / "project.toml").write_text(f'name = "sfc"\nprograms = [{listed}]\n', encoding="utf-8")
-    runtime = Runtime.from_project(load_project(tmp_path / "project.toml"), lockstep=True)
+    runtime = make_runtime(tmp_path, {"chart.xml": CHART, "main.st": FLAGS + CONFIG})
     yield runtime
     runtime.close()
 
@@ -116,9 +135,7 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
 
 
 def test_steps_without_flags_are_unknown(tmp_path):
-    (tmp_path / "chart.xml").write_text(project(MIXER), encoding="utf-8")
-    (tmp_path / "project.toml").write_text('name = "sfc"\nprograms = ["chart.xml"]\n', encoding="utf-8")
-    rt = Runtime.from_project(load_project(tmp_path / "project.toml"), lockstep=True)
+    rt = make_runtime(tmp_path, {"chart.xml": project(MIXER)})
     try:
         with api_client(rt) as client:
             view = client.get("/api/programs/chart.xml/sfc").json()
@@ -139,3 +156,21 @@ def test_refusals_are_one_sentence(client):
     missing = client.get("/api/programs/chart.xml/sfc?instance=left")
     assert missing.status_code == 404
     assert missing.json() == {"detail": "no running instance 'left' of MIXER (instances: MIX)"}
+
+
+def test_a_function_blocks_chart_is_shown_in_each_of_its_instances(tmp_path):
+    rt = make_runtime(tmp_path, {"lights.xml": LIGHTS_CHART, "road.st": FLAGS + ROAD})
+    try:
+        with api_client(rt) as client:
+            assert client.post("/api/plc/run").status_code == 200
+            assert client.put("/api/variables/road.south.Orange.X", json={"value": True}).status_code == 202
+            rt.run_for(0.02)
+            first = client.get("/api/programs/lights.xml/sfc").json()
+            assert (first["kind"], first["instances"]) == ("FUNCTION_BLOCK", ["ROAD.NORTH", "ROAD.SOUTH"])
+            assert first["instance"] == "ROAD.NORTH" and first["live"] is True
+            assert not any(s["active"] for s in first["steps"])
+            south = client.get("/api/programs/lights.xml/sfc?instance=road.south").json()
+            assert south["instance"] == "ROAD.SOUTH"
+            assert [s["name"] for s in south["steps"] if s["active"]] == ["ORANGE"]
+    finally:
+        rt.close()

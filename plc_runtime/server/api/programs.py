@@ -92,19 +92,20 @@ def get_sfc(
     chart = next((c for c in found if pou is None or c.pou == pou.strip().upper()), None)
     if chart is None:
         raise UnknownName(f"no SFC chart '{pou}' in {path} (charts: {', '.join(names)})")
-    objects = program_objects(loaded.instance, chart.pou) if chart.kind == "PROGRAM" else {}
-    chosen = next((n for n in objects if instance is None or n == instance.strip().upper()), None)
+    objects = charts.instances(loaded.app.compiled, chart, loaded.instance)
+    wanted = "".join(instance.split()).upper() if instance is not None else None
+    chosen = next((n for n in objects if wanted is None or n.upper() == wanted), None)
     if instance is not None and chosen is None:
         known = ", ".join(objects) or "none"
         raise UnknownName(f"no running instance '{instance}' of {chart.pou} (instances: {known})")
     states = step_states(chart, loaded.instance, chosen) if chosen else {}
-    unknown = next((s.why for s in states.values() if s.why), "")
     if chosen is None:
-        detail = _not_running(
-            chart.pou, chart.kind, "which steps are active", "its steps are drawn without their flags"
+        where = (
+            "has no running instance" if chart.kind == "PROGRAM" else "has no instance in the running program"
         )
+        detail = f"{chart.kind} {chart.pou} {where}, so its steps are drawn without their flags"
     else:
-        detail = unknown
+        detail = next((s.why for s in states.values() if s.why), "")
     steps = [
         m.SfcStepOut(
             **vars(box),
@@ -185,13 +186,12 @@ def _program(runtime: Runtime, programs: Programs, name: str) -> m.ProgramOut:
 
 
 def _not_live(view: LadderProgram) -> str:
-    return _not_running(view.pou, view.kind, "its power flow", "its rungs are drawn without power")
-
-
-def _not_running(pou: str, kind: str, state: str, drawn: str) -> str:
-    if kind == "PROGRAM":
-        return f"PROGRAM {pou} has no running instance, so {drawn}"
-    return f"{pou} is a {kind}: {state} depends on the call, so {drawn}; open the program that calls it"
+    if view.kind == "PROGRAM":
+        return f"PROGRAM {view.pou} has no running instance, so its rungs are drawn without power"
+    return (
+        f"{view.pou} is a {view.kind}: its power flow depends on the call, so its rungs are drawn "
+        "without power; open the program that calls it"
+    )
 
 
 def _ladder_element(
