@@ -315,6 +315,20 @@ def test_a_named_transition_drawn_in_fbd_is_its_condition_wherever_it_is_used():
     assert names == ["HALT"]
 
 
+def test_a_negated_condition_is_not_the_condition():
+    chart = f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
+        <transition localId="2"><position x="0" y="40"/>{wire("1")}
+          <condition negated="true"><inline name=""><ST><xhtml:p>start OR stop</xhtml:p></ST></inline>
+          </condition>
+        </transition>
+        <step localId="3" name="B"><position x="0" y="80"/>{wire("2")}</step>"""
+    unit, diags = load(
+        project(f'<pou name="P" pouType="program">{VARS}<body><SFC>{chart}</SFC></body></pou>')
+    )
+    assert not diags.items
+    assert transitions(unit.pous[0].sfc) == [(None, ["A"], ["B"], None, "NOT ((start OR stop))")]
+
+
 def expression(text: str) -> ast.Expr:
     diags = Diagnostics()
     return Parser(tokenize(text, "chart.st", diags), "chart.st", diags).expression()

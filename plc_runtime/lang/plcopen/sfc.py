@@ -244,6 +244,19 @@ class _Chart:
     def condition(
         self, node: Node, named: dict[str, Node]
     ) -> tuple[str | None, ast.Expr | None, list[ast.Stmt]]:
+        """(name, condition, body); a `negated` condition is NOT the condition, unnamed."""
+        name, condition, body = self.written(node, named)
+        holder = node.child("condition")
+        if holder is None or holder.attrs.get("negated") != "true":
+            return name, condition, body
+        if condition is None:
+            self.error(holder, f"a negated condition must be an expression; transition '{name}' assigns it")
+            return name, condition, body
+        return None, ast.Unary(holder.span, "NOT", condition), []
+
+    def written(
+        self, node: Node, named: dict[str, Node]
+    ) -> tuple[str | None, ast.Expr | None, list[ast.Stmt]]:
         """(name, condition, body): inline ST, a named transition of the POU, or a wired network."""
         cond = node.child("condition")
         part = cond.children[0] if cond is not None and cond.children else None
