@@ -60,11 +60,11 @@ def test_the_sfc_view_draws_the_chart_and_lights_the_active_steps(bench: Bench, 
     conditions = page.eval_on_selector_all(
         "#sfc-view g.transition .condition", "els => els.map(e => e.textContent)"
     )
-    assert conditions[:3] == ["(start AND NOT (stop))", "stop  (priority 1)", "FULL: (level > 90.0)"]
+    assert conditions[:3] == ["(start AND NOT (stop))", "stop  (priority 1)", "FILLED: (level > 90.0)"]
     rows = page.eval_on_selector_all(
         '#sfc-view g.actions[data-step="FILL"] text', "els => els.map(e => e.textContent)"
     )
-    assert rows == ["N", "OPEN", "L", "ALARM (T#2s, horn)", "N", "FILL_INLINE1"]
+    assert rows == ["N", "OPEN", "L", "ALARM (T#2s, HORN)", "N", "FILL_INLINE1"]
     jumps = page.eval_on_selector_all("#sfc-view g.jump", "els => els.map(e => e.dataset.target)")
     assert jumps == ["IDLE", "IDLE"]
     assert page.locator("#sfc-view g.simultaneousDivergence line").count() == 2  # a double line

@@ -12,10 +12,12 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from plc_runtime.cli import main
 from plc_runtime.lang import ast, st_text
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import Parser
+from plc_runtime.lang.parser import parse as parse_st
 from plc_runtime.lang.plcopen import export, parse
 from plc_runtime.stdlib import LIBRARY
 
@@ -56,7 +58,7 @@ VARS = """
       <variable name="n"><type><INT/></type></variable>
     </localVars></interface>"""
 
-# IDLE -> (start AND NOT stop | stop, priority 1) -> FILL | IDLE; FILL -> FULL -> HEAT and STIR at
+# IDLE -> (start AND NOT stop | stop, priority 1) -> FILL | IDLE; FILL -> FILLED -> HEAT and STIR at
 # once; HEAT, STIR -> DONE -> DRAIN; DRAIN -> (a contact on `full`, wired) -> jump IDLE
 MIXER = f"""
 <pou name="Mixer" pouType="program">{VARS}
@@ -65,7 +67,7 @@ MIXER = f"""
     <action name="Alarm"><body><ST><xhtml:p><![CDATA[horn := TRUE;]]></xhtml:p></ST></body></action>
   </actions>
   <transitions>
-    <transition name="Full"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
+    <transition name="Filled"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
       </transition>
     <transition name="Done"><body><ST>
       <xhtml:p><![CDATA[Done := FALSE; IF HEAT.T > T#5s THEN Done := TRUE; END_IF;]]></xhtml:p></ST>
@@ -102,7 +104,7 @@ MIXER = f"""
     </actionBlock>
     <transition localId="8" height="2" width="20"><position x="130" y="250"/>{wire("6")}
       <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>
-        <reference name="Full"/></condition>
+        <reference name="Filled"/></condition>
     </transition>
     <simultaneousDivergence localId="9" height="3" width="300"><position x="140" y="270"/>{wire("8")}
       <connectionPointOut formalParameter=""><relPosition x="0" y="3"/></connectionPointOut>
@@ -187,7 +189,7 @@ def test_a_beremiz_style_chart_becomes_steps_transitions_and_actions():
     assert transitions(sfc) == [
         (None, ["IDLE"], ["FILL"], None, "(start AND NOT (stop))"),
         (None, ["IDLE"], ["IDLE"], 1, "stop"),
-        ("FULL", ["FILL"], ["HEAT", "STIR"], None, "(level > 90.0)"),
+        ("FILLED", ["FILL"], ["HEAT", "STIR"], None, "(level > 90.0)"),
         (
             "DONE",
             ["HEAT", "STIR"],
@@ -200,7 +202,7 @@ def test_a_beremiz_style_chart_becomes_steps_transitions_and_actions():
     fill = sfc.steps[1]
     assert [(a.action, a.qualifier, a.indicator) for a in fill.actions] == [
         ("OPEN", "N", None),
-        ("ALARM", "L", "horn"),
+        ("ALARM", "L", "HORN"),
         ("FILL_INLINE1", "N", None),
     ]
     assert st_text.expr(fill.actions[1].duration) == "T#2s"
@@ -271,7 +273,7 @@ LIGHTS = f"""
       <connectionPointOut formalParameter=""><relPosition x="60" y="37"/></connectionPointOut></step>
     <actionBlock localId="8" width="231" height="60"><position x="711" y="34"/>{wire("1")}
       <action localId="0" qualifier="P"><relPosition x="0" y="0"/>
-        <inline><ST><xhtml:p><![CDATA[valve := 1;]]></xhtml:p></ST></inline></action>
+        <inline><ST><xhtml:p><![CDATA[valve := TRUE;]]></xhtml:p></ST></inline></action>
       <action localId="0"><relPosition x="0" y="0"/><reference name="Blink"/></action>
       <action localId="0" qualifier="R"><relPosition x="0" y="0"/><reference name="valve"/></action>
     </actionBlock>
@@ -495,3 +497,33 @@ def test_the_export_has_what_the_tc6_schema_requires(source):
         condition = el.find("p:condition", NS)
         if condition is not None and condition[0].tag.endswith("inline"):
             assert condition[0].get("name") is not None
+
+
+def test_an_imported_chart_is_written_as_st_in_the_textual_form(tmp_path):
+    """`plclab ladder import` writes the chart as IEC 61131-3's textual SFC (annex B)."""
+    (tmp_path / "mixer.xml").write_text(project(MIXER), encoding="utf-8")
+    out = tmp_path / "mixer.st"
+    assert main(["ladder", "import", str(tmp_path / "mixer.xml"), "-o", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    for line in (
+        "INITIAL_STEP IDLE:",
+        "    ALARM(L, T#2s, HORN);",
+        "TRANSITION (PRIORITY := 1) FROM IDLE TO IDLE := stop;",
+        "TRANSITION FILLED FROM FILL TO (HEAT, STIR) := (level > 90.0);",
+        "TRANSITION DONE FROM (HEAT, STIR) TO DRAIN :",
+        "ACTION FILL_INLINE1:",
+        "END_ACTION",
+    ):
+        assert line in text.splitlines(), line
+
+
+def test_the_textual_form_reads_back_as_the_same_chart():
+    diags = Diagnostics()
+    probe = parse_st("PROGRAM P\nINITIAL_STEP S:\nEND_STEP\nEND_PROGRAM\n", "probe.st", diags)
+    if diags.items or probe.pous[0].sfc is None:
+        pytest.skip("the ST front end reads no charts yet")
+    for fixture in (MIXER, LIGHTS):
+        unit, _ = load(project(fixture))
+        again = parse_st(st_text.unit(unit), "chart.st", diags)
+        assert not diags.items
+        assert shape(again.pous[0].sfc) == shape(unit.pous[0].sfc)

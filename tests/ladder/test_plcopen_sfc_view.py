@@ -120,9 +120,9 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
         "stop",
         "(level > 90.0)",
     ]
-    assert view["transitions"][2]["name"] == "FULL"
+    assert view["transitions"][2]["name"] == "FILLED"
     assert view["actions"][0]["rows"][1] == {
-        "action": "ALARM", "qualifier": "L", "duration": "T#2s", "indicator": "horn",
+        "action": "ALARM", "qualifier": "L", "duration": "T#2s", "indicator": "HORN",
     }  # fmt: skip
 
     assert client.put("/api/variables/mix.Fill.X", json={"value": True}).status_code == 202

@@ -170,7 +170,7 @@ class _Chart:
                 )
             else:
                 raise Incomplete(node, "a <reference> or an <inline> body")
-            indicator = node.attrs.get("indicator") or None
+            indicator = node.attrs.get("indicator", "").upper() or None
             step.actions.append(ast.ActionAssociation(name, qualifier, duration, indicator, node.span))
 
     # ---- transitions ---------------------------------------------------------------------------

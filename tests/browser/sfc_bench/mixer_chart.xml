@@ -20,7 +20,7 @@
     <action name="Alarm"><body><ST><xhtml:p><![CDATA[horn := TRUE;]]></xhtml:p></ST></body></action>
   </actions>
   <transitions>
-    <transition name="Full"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
+    <transition name="Filled"><body><ST><xhtml:p><![CDATA[:= level > 90.0;]]></xhtml:p></ST></body>
       </transition>
     <transition name="Done"><body><ST>
       <xhtml:p><![CDATA[Done := FALSE; IF HEAT.T > T#5s THEN Done := TRUE; END_IF;]]></xhtml:p></ST>
@@ -57,7 +57,7 @@
     </actionBlock>
     <transition localId="8" height="2" width="20"><position x="130" y="250"/><connectionPointIn><relPosition x="10" y="0"/><connection refLocalId="6"/></connectionPointIn>
       <connectionPointOut><relPosition x="10" y="2"/></connectionPointOut><condition>
-        <reference name="Full"/></condition>
+        <reference name="Filled"/></condition>
     </transition>
     <simultaneousDivergence localId="9" height="3" width="300"><position x="140" y="270"/><connectionPointIn><relPosition x="10" y="0"/><connection refLocalId="8"/></connectionPointIn>
       <connectionPointOut formalParameter=""><relPosition x="0" y="3"/></connectionPointOut>
