@@ -1,10 +1,10 @@
 """The SFC live view: a chart's layout (views/sfc.py) and GET /api/programs/{path}/sfc against a real
 lockstep Runtime, its step flags read as `<instance>.<STEP>.X` / `.T`.
 
-Until the engine runs charts, the flags here are real variables the test writes: the chart POU
-declares, for each step, a variable of the step's name whose members are X and T (the contract the
-engine keeps). Once the engine declares the flags itself, these declarations go and the test drives
-the chart by its transitions instead.
+Where the compiler runs charts (`CHARTS_RUN`), the flags are the chart's own and the tests drive it
+by its transitions. Where it does not yet, they are real variables the tests write: the chart POU
+declares, for each step, a variable of the step's name whose members are X and T (the same names
+the engine gives the flags), which the engine would refuse as a clash.
 """
 
 from __future__ import annotations
@@ -13,11 +13,27 @@ import pytest
 
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.lang import ast
+from plc_runtime.lang.diagnostics import CompileError
+from plc_runtime.loader import load_sources
 from plc_runtime.project import load_project
+from plc_runtime.stdlib import LIBRARY
 from plc_runtime.views.sfc import layout
 from tests.api.client import api_client
 from tests.ladder.test_plcopen_sfc import LIGHTS, MIXER, VARS, project, textual_chart
 
+
+def charts_run() -> bool:
+    """Whether the compiler runs charts: a one-step chart compiles and its step is active."""
+    try:
+        plc = load_sources({"probe.st": "PROGRAM P\nINITIAL_STEP S:\nEND_STEP\nEND_PROGRAM\n"}, LIBRARY)
+    except CompileError:
+        return False
+    instance = plc.instantiate()
+    instance.scan(0)
+    return instance.read("S.X") is True
+
+
+CHARTS_RUN = charts_run()
 FLAGS = "TYPE STEPFLAGS : STRUCT X : BOOL; T : TIME; END_STRUCT; END_TYPE\n"
 CONFIG = "CONFIGURATION C\nRESOURCE R ON PLC\nTASK T (INTERVAL := T#10ms);\n"
 CONFIG += "PROGRAM mix WITH T : MIXER;\nEND_RESOURCE\nEND_CONFIGURATION\n"
@@ -25,12 +41,16 @@ STEP_VARS = "".join(
     f'<variable name="{s}"><type><derived name="STEPFLAGS"/></type></variable>'
     for s in ("Idle", "Fill", "Heat", "Stir", "Drain")
 )
-CHART = project(MIXER.replace(VARS, VARS.replace("</localVars>", STEP_VARS + "</localVars>")))
+CHART = project(
+    MIXER if CHARTS_RUN else MIXER.replace(VARS, VARS.replace("</localVars>", STEP_VARS + "</localVars>"))
+)
 LIGHT_VARS = "".join(
     f'<variable name="{s}"><type><derived name="STEPFLAGS"/></type></variable>'
     for s in ("Standstill", "Orange", "Red")
 )
-LIGHTS_CHART = project(LIGHTS.replace(VARS, VARS.replace("</localVars>", LIGHT_VARS + "</localVars>")))
+LIGHTS_CHART = project(
+    LIGHTS if CHARTS_RUN else LIGHTS.replace(VARS, VARS.replace("</localVars>", LIGHT_VARS + "</localVars>"))
+)
 ROAD = """PROGRAM ROAD
 VAR north, south : LIGHTS; END_VAR
 north(); south();
@@ -112,7 +132,7 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
     view = client.get("/api/programs/chart.xml/sfc").json()
     assert (view["pou"], view["pous"], view["kind"]) == ("MIXER", ["MIXER"], "PROGRAM")
     assert (view["instance"], view["instances"], view["live"], view["detail"]) == ("MIX", ["MIX"], True, "")
-    assert flags(view)["FILL"] == (False, "T#0s")
+    assert flags(view)["FILL"] == (False, "T#0s") and flags(view)["IDLE"][0] is CHARTS_RUN
     step = next(s for s in view["steps"] if s["name"] == "IDLE")
     assert (step["initial"], step["x"], step["y"], step["w"], step["h"]) == (True, 241, 14, 90, 34)
     assert [t["condition"] for t in view["transitions"]][:3] == [
@@ -125,15 +145,21 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
         "action": "ALARM", "qualifier": "L", "duration": "T#2s", "indicator": "HORN",
     }  # fmt: skip
 
-    assert client.put("/api/variables/mix.Fill.X", json={"value": True}).status_code == 202
-    assert client.put("/api/variables/mix.Fill.T", json={"value": "T#1s500ms"}).status_code == 202
-    rt.run_for(0.02)
+    if CHARTS_RUN:  # IDLE -> FILL on start
+        assert client.put("/api/variables/mix.start", json={"value": True}).status_code == 202
+        rt.run_for(1.5)
+    else:
+        assert client.put("/api/variables/mix.Fill.X", json={"value": True}).status_code == 202
+        assert client.put("/api/variables/mix.Fill.T", json={"value": "T#1s500ms"}).status_code == 202
+        rt.run_for(0.02)
     view = client.get("/api/programs/chart.xml/sfc").json()
-    assert flags(view)["FILL"] == (True, "T#1s500ms")
-    assert next(s for s in view["steps"] if s["name"] == "FILL")["elapsed_us"] == 1_500_000
-    assert flags(view)["IDLE"] == (False, "T#0s")
+    fill = next(s for s in view["steps"] if s["name"] == "FILL")
+    assert fill["active"] is True and 1_400_000 <= fill["elapsed_us"] <= 1_500_000
+    assert fill["elapsed"].startswith("T#1s")
+    assert flags(view)["IDLE"][0] is False
 
 
+@pytest.mark.skipif(CHARTS_RUN, reason="every step of a chart the compiler runs has its flags")
 def test_steps_without_flags_are_unknown(tmp_path):
     rt = make_runtime(tmp_path, {"chart.xml": project(MIXER)})
     try:
@@ -163,12 +189,14 @@ def test_a_function_blocks_chart_is_shown_in_each_of_its_instances(tmp_path):
     try:
         with api_client(rt) as client:
             assert client.post("/api/plc/run").status_code == 200
-            assert client.put("/api/variables/road.south.Orange.X", json={"value": True}).status_code == 202
+            move = "road.south.start" if CHARTS_RUN else "road.south.Orange.X"  # STANDSTILL -> ORANGE
+            assert client.put(f"/api/variables/{move}", json={"value": True}).status_code == 202
             rt.run_for(0.02)
             first = client.get("/api/programs/lights.xml/sfc").json()
             assert (first["kind"], first["instances"]) == ("FUNCTION_BLOCK", ["ROAD.NORTH", "ROAD.SOUTH"])
             assert first["instance"] == "ROAD.NORTH" and first["live"] is True
-            assert not any(s["active"] for s in first["steps"])
+            active = [s["name"] for s in first["steps"] if s["active"]]
+            assert active == (["STANDSTILL"] if CHARTS_RUN else [])
             south = client.get("/api/programs/lights.xml/sfc?instance=road.south").json()
             assert south["instance"] == "ROAD.SOUTH"
             assert [s["name"] for s in south["steps"] if s["active"]] == ["ORANGE"]
