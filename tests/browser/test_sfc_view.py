@@ -1,28 +1,32 @@
 """The engineering screen's live SFC view in chromium, on a bench running a chart program
-(tests/browser/sfc_bench/: the MIXER chart of mixer_chart.xml as `mix` on the panel rig): the chart
-drawn from the runtime's layout, a step lit when its X is TRUE and its T shown, and no refresh while
-the screen is hidden.
+(tests/browser/sfc_bench/: the MIXER chart as `mix` on the panel rig): the chart drawn from the
+runtime's layout, a step lit when its X is TRUE and its T shown, and no refresh while the screen is
+hidden. Everything is set through the screen's own forcing form.
 
-End to end up to the engine: the step flags are real variables of the running program (a variable
-of each step's name with members X and T), set here through the screen's own forcing form, so the
-path browser -> HMI -> engineering API -> runtime's variable access is the one the engine's flags
-take. Once the engine runs charts, the flags come from the chart's own evolution and this test
-drives it by its transitions instead (and the STEPFLAGS variables leave the bench).
+Where the compiler runs charts, the chart moves by its transitions (`start` forced TRUE takes IDLE
+to FILL, `level` above 90 takes FILL to HEAT and STIR) and the flags are its own. Where it does not
+yet, the bench's chart declares a variable of each step's name with members X and T
+(sfc_flags_bench.toml), forced here: the same path browser -> HMI -> engineering API -> the
+runtime's variable access as the engine's flags.
 """
 
 from __future__ import annotations
 
 from tests.browser.conftest import REPO, Bench, shot
+from tests.ladder.test_plcopen_sfc_view import CHARTS_RUN
 
-BENCH_PROJECT = REPO / "tests" / "browser" / "sfc_bench" / "sfc_bench.toml"
+BENCH = REPO / "tests" / "browser" / "sfc_bench"
+BENCH_PROJECT = BENCH / ("sfc_bench.toml" if CHARTS_RUN else "sfc_flags_bench.toml")
+CHART_FILE = "mixer_chart.xml" if CHARTS_RUN else "mixer_flags_chart.xml"
 BENCH_RIG = "panel"
 LIVE_MS = 8000
 FILL = '#sfc-view g.step[data-step="FILL"]'
 IDLE = '#sfc-view g.step[data-step="IDLE"]'
+HEAT = '#sfc-view g.step[data-step="HEAT"]'
 
 
 def is_sfc(url: str) -> bool:
-    return "/api/plc/programs/mixer_chart.xml/sfc" in url
+    return f"/api/plc/programs/{CHART_FILE}/sfc" in url
 
 
 def force(page, path: str, value: str) -> None:
@@ -51,7 +55,7 @@ def test_the_sfc_view_draws_the_chart_and_lights_the_active_steps(bench: Bench, 
     page.on("request", lambda r: requests.append(r.url) if is_sfc(r.url) else None)
     page.click("a[data-screen=engineering]")
     page.wait_for_selector(FILL)
-    assert page.inner_text("#sfc-files") == "mixer_chart.xml"
+    assert page.inner_text("#sfc-files") == CHART_FILE
     assert "instance MIX" in page.inner_text("#sfc-info")
     names = page.eval_on_selector_all("#sfc-view g.step .name", "els => els.map(e => e.textContent)")
     assert names == ["IDLE", "FILL", "HEAT", "STIR", "DRAIN"]
@@ -68,14 +72,15 @@ def test_the_sfc_view_draws_the_chart_and_lights_the_active_steps(bench: Bench, 
     jumps = page.eval_on_selector_all("#sfc-view g.jump", "els => els.map(e => e.dataset.target)")
     assert jumps == ["IDLE", "IDLE"]
     assert page.locator("#sfc-view g.simultaneousDivergence line").count() == 2  # a double line
-    assert page.locator("#sfc-view g.step.active").count() == 0
+    assert page.locator("#sfc-view g.step.active").count() == (1 if CHARTS_RUN else 0)  # IDLE
 
-    force(page, "mix.Fill.X", "TRUE")
+    force(page, "mix.start" if CHARTS_RUN else "mix.Fill.X", "TRUE")
     wait_active(page, FILL, True)
     assert page.locator('#sfc-view g.actions[data-step="FILL"].active').count() == 1
-    force(page, "mix.Fill.T", "T#1s500ms")
-    page.wait_for_function(
-        "sel => document.querySelector(sel + ' .elapsed').textContent === 'T#1s500ms'",
+    if not CHARTS_RUN:
+        force(page, "mix.Fill.T", "T#1s500ms")
+    page.wait_for_function(  # FILL's T, counting while it is active
+        "sel => /^T#[1-9]/.test(document.querySelector(sel + ' .elapsed').textContent)",
         arg=FILL,
         timeout=LIVE_MS,
     )
@@ -85,9 +90,13 @@ def test_the_sfc_view_draws_the_chart_and_lights_the_active_steps(bench: Bench, 
     page.eval_on_selector(FILL, "el => el.scrollIntoView({block: 'center'})")
     shot(page, "engineering-sfc")
 
-    page.fill("#force-path", "mix.Fill.X")  # a step left: X FALSE again (nothing else writes it)
-    page.fill("#force-value", "FALSE")
-    page.click("#force-path ~ button[type=submit]")
+    if CHARTS_RUN:  # FILL -> HEAT and STIR
+        force(page, "mix.level", "95.0")
+        wait_active(page, HEAT, True)
+    else:  # a step left: X FALSE again (nothing else writes it)
+        page.fill("#force-path", "mix.Fill.X")
+        page.fill("#force-value", "FALSE")
+        page.click("#force-path ~ button[type=submit]")
     wait_active(page, FILL, False)
 
     assert requests, "the view was not refreshed through the HMI's SFC route"

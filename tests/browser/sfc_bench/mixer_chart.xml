@@ -14,7 +14,7 @@
       <variable name="valve"><type><BOOL/></type></variable>
       <variable name="horn"><type><BOOL/></type></variable>
       <variable name="n"><type><INT/></type></variable>
-    <variable name="Idle"><type><derived name="STEPFLAGS"/></type></variable><variable name="Fill"><type><derived name="STEPFLAGS"/></type></variable><variable name="Heat"><type><derived name="STEPFLAGS"/></type></variable><variable name="Stir"><type><derived name="STEPFLAGS"/></type></variable><variable name="Drain"><type><derived name="STEPFLAGS"/></type></variable></localVars></interface>
+    </localVars></interface>
   <actions>
     <action name="Open"><body><ST><xhtml:p><![CDATA[valve := TRUE;]]></xhtml:p></ST></body></action>
     <action name="Alarm"><body><ST><xhtml:p><![CDATA[horn := TRUE;]]></xhtml:p></ST></body></action>

@@ -1,6 +1,6 @@
-(* The bench of the SFC view's browser test: the MIXER chart (mixer_chart.xml) run as `mix`. Until
-   the engine runs charts, each step's X and T are the members of a variable of the step's name
-   (STEPFLAGS), which the test forces from the engineering screen. *)
+(* The bench of the SFC view's browser test: the MIXER chart run as `mix`. STEPFLAGS is the type of
+   the variables of the steps' names in mixer_flags_chart.xml, the chart for a compiler that does
+   not run charts yet; the test forces their members X and T from the engineering screen. *)
 TYPE STEPFLAGS : STRUCT X : BOOL; T : TIME; END_STRUCT; END_TYPE
 
 CONFIGURATION bench
