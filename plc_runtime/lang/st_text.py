@@ -144,31 +144,6 @@ def sections(secs: list[ast.VarSection], depth: int = 0) -> list[str]:
     return lines
 
 
-def chart(sfc: ast.Sfc) -> list[str]:
-    """A POU's chart in the textual form of IEC 61131-3 (annex B): steps, transitions, actions."""
-    lines: list[str] = []
-    for step in sfc.steps:
-        lines.append(f"{'INITIAL_STEP' if step.initial else 'STEP'} {step.name}:")
-        for a in step.actions:
-            extra = [expr(a.duration)] if a.duration is not None else []
-            extra += [a.indicator] if a.indicator else []
-            lines.append(f"{INDENT}{a.action}({', '.join([a.qualifier, *extra])});")
-        lines.append("END_STEP")
-    for t in sfc.transitions:
-        head = "TRANSITION" + (f" {t.name}" if t.name else "")
-        head += f" (PRIORITY := {t.priority})" if t.priority is not None else ""
-        ends = [", ".join(t.sources), ", ".join(t.targets)]
-        steps = [f"({e})" if "," in e else e for e in ends]
-        head += f" FROM {steps[0]} TO {steps[1]}"
-        if t.condition is not None:
-            lines += [f"{head} := {expr(t.condition)};", "END_TRANSITION"]
-        else:
-            lines += [f"{head} :", *statements(t.body, 1), "END_TRANSITION"]
-    for action in sfc.actions:
-        lines += [f"ACTION {action.name}:", *statements(action.body, 1), "END_ACTION"]
-    return lines
-
-
 def unit(u: ast.Unit) -> str:
     """A whole file: types, POUs and configurations, in that order."""
     lines: list[str] = []
@@ -182,7 +157,6 @@ def unit(u: ast.Unit) -> str:
     for pou in u.pous:
         result = f" : {type_spec(pou.return_type)}" if pou.return_type is not None else ""
         lines += [f"{pou.kind} {pou.name}{result}", *sections(pou.sections), *statements(pou.body, 0)]
-        lines += chart(pou.sfc) if pou.sfc is not None else []
         lines += [f"END_{pou.kind}", ""]
     for conf in u.configurations:
         lines += [f"CONFIGURATION {conf.name}", *sections(conf.globals, 1)]
