@@ -440,6 +440,21 @@ BAD = [
 ]
 
 
+def deep(n: int) -> str:
+    """A transition under n selection divergences in a row, each wired under the next."""
+    bars = "".join(
+        f'<selectionDivergence localId="{10 + k}"><position x="0" y="0"/>{wire(str(10 + k + 1))}'
+        "</selectionDivergence>"
+        for k in range(n)
+    )
+    return f"""<step localId="{10 + n}" name="A" initialStep="true"><position x="0" y="0"/></step>{bars}
+        <transition localId="2"><position x="0" y="40"/>{wire("10")}{inline("TRUE")}</transition>
+        <step localId="3" name="B"><position x="0" y="80"/>{wire("2")}</step>"""
+
+
+BAD.append((deep(5000), "E121", "divergences and convergences chained deeper than 100"))
+
+
 @pytest.mark.parametrize(("chart", "code", "message"), BAD)
 def test_a_chart_that_does_not_fit_is_refused_at_the_element(chart, code, message):
     text = project(f'<pou name="P" pouType="program">{VARS}<body><SFC>\n{chart}\n</SFC></body></pou>')

@@ -24,6 +24,7 @@ from plc_runtime.lang.plcopen.tree import Incomplete, Node
 
 Box = tuple[float, float, float, float]
 INLINE = "_INLINE"  # an inline action of step S is S_INLINE1, S_INLINE2, ...
+MAX_BRANCHES = 100  # divergences or convergences in a row between a transition and its steps (or a loop)
 QUALIFIERS = frozenset({"N", "R", "S", "L", "D", "P", "P0", "P1", "SD", "DS", "SL"})
 _CHART = frozenset(
     {
@@ -208,7 +209,10 @@ class _Chart:
             return []
         if node.tag == "step":
             return [node.need("name").upper()]
-        if node.tag in ("selectionDivergence", "simultaneousConvergence") and depth < len(self.nodes):
+        if node.tag in ("selectionDivergence", "simultaneousConvergence"):
+            if depth >= MAX_BRANCHES:
+                self.error(transition, f"divergences and convergences chained deeper than {MAX_BRANCHES}")
+                return []
             return [s for up in _inputs(node) for s in self.up(up, transition, depth + 1)]
         if node.tag == "transition":
             return []  # reported at the transition above: it leads to a transition
@@ -233,7 +237,10 @@ class _Chart:
                 result.append(target)
                 if (at := _position(nxt)) is not None:
                     layout[f"jump {index} {target}"] = at
-            elif nxt.tag in ("selectionConvergence", "simultaneousDivergence") and depth < len(self.nodes):
+            elif nxt.tag in ("selectionConvergence", "simultaneousDivergence"):
+                if depth >= MAX_BRANCHES:
+                    self.error(transition, f"divergences and convergences chained deeper than {MAX_BRANCHES}")
+                    return result
                 result += self.down(nxt, transition, layout, index, depth + 1)
             elif nxt.tag != "actionBlock":
                 self.error(
