@@ -14,6 +14,7 @@ import pytest
 
 from plc_runtime.cli import main
 from plc_runtime.lang import ast, st_text
+from plc_runtime.lang.compiler import diagnose
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import Parser
@@ -466,15 +467,20 @@ def test_a_chart_that_does_not_fit_is_refused_at_the_element(chart, code, messag
     assert d.path == "bad.xml" and line[d.col - 1] == "<"  # at the start of the element
 
 
-def test_a_function_cannot_be_a_chart():
-    text = project(
+def test_the_checker_finds_a_charts_mistakes_at_its_xml_elements():
+    """The chart's rules are the checker's (E130-E136), at the element that breaks them."""
+    function = project(
         '<pou name="F" pouType="function"><interface><returnType><BOOL/></returnType></interface>'
         '<body><SFC><step localId="1" name="A" initialStep="true"/></SFC></body></pou>'
     )
-    _, diags = load(text, "f.xml")
-    assert [(d.code, d.message) for d in diags.items] == [
-        ("E121", "FUNCTION F has an SFC body: only programs and function blocks can be charts")
-    ]
+    found = [(d.code, d.line, d.message) for d in diagnose({"f.xml": function}, LIBRARY)]
+    line = next(n for n, text in enumerate(function.splitlines(), 1) if '<pou name="F"' in text)
+    assert found == [("E130", line, "FUNCTION F cannot be written in SFC (a PROGRAM or FUNCTION_BLOCK can)")]
+    drain = '<variable name="Drain"><type><BOOL/></type></variable></localVars>'
+    clash = project(MIXER.replace("</localVars>", drain))
+    found = [(d.code, d.line, d.message) for d in diagnose({"m.xml": clash}, LIBRARY)]
+    assert len(found) == 1 and found[0][0] == "E131"
+    assert clash.splitlines()[found[0][1] - 1].lstrip().startswith('<step localId="14" name="Drain"')
 
 
 # What TC6 v2.01 (tc6_xml_v201.xsd) requires of the SFC elements the export writes: the order of

@@ -188,12 +188,6 @@ class _Reader:
             pou.body = self.statements(lang.content(), lang.span)
         elif lang.tag in ("LD", "FBD"):
             pou.body = Graph(self.expr, self.diags, pou, lang).statements()
-        elif lang.tag == "SFC" and kind == "FUNCTION":
-            self.diags.error(
-                lang.span,
-                f"FUNCTION {pou.name} has an SFC body: only programs and function blocks can be charts",
-                "E121",
-            )
         elif lang.tag == "SFC":
             pou.sfc = read_chart(node, lang, pou, Texts(self.path, self.diags, self.expr, self.statements))
         else:
