@@ -414,14 +414,6 @@ BAD = [
     ),
     (
         f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
-        <actionBlock localId="2"><position x="90" y="0"/>{wire("1")}
-          <action localId="0" qualifier="Q"><relPosition x="0" y="0"/><reference name="X"/></action>
-            </actionBlock>""",
-        "E121",
-        "unknown action qualifier 'Q' (N, R, S, L, D, P, P0, P1, SD, DS, SL)",
-    ),
-    (
-        f"""<step localId="1" name="A" initialStep="true"><position x="0" y="0"/></step>
         <transition localId="2"><position x="0" y="40"/>{wire("1")}{inline("TRUE")}</transition>""",
         "E121",
         "this <transition> leads to no step",
@@ -481,6 +473,10 @@ def test_the_checker_finds_a_charts_mistakes_at_its_xml_elements():
     found = [(d.code, d.line, d.message) for d in diagnose({"m.xml": clash}, LIBRARY)]
     assert len(found) == 1 and found[0][0] == "E131"
     assert clash.splitlines()[found[0][1] - 1].lstrip().startswith('<step localId="14" name="Drain"')
+    odd = project(MIXER.replace('qualifier="N"', 'qualifier="Q"'))
+    found = [(d.code, d.line) for d in diagnose({"q.xml": odd}, LIBRARY)]
+    assert [code for code, _ in found] == ["E134"]
+    assert 'qualifier="Q"' in odd.splitlines()[found[0][1] - 1]
 
 
 # What TC6 v2.01 (tc6_xml_v201.xsd) requires of the SFC elements the export writes: the order of

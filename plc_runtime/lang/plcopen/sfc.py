@@ -25,7 +25,6 @@ from plc_runtime.lang.plcopen.tree import Incomplete, Node
 Box = tuple[float, float, float, float]
 INLINE = "_INLINE"  # an inline action of step S is S_INLINE1, S_INLINE2, ...
 MAX_BRANCHES = 100  # divergences or convergences in a row between a transition and its steps (or a loop)
-QUALIFIERS = frozenset({"N", "R", "S", "L", "D", "P", "P0", "P1", "SD", "DS", "SL"})
 _CHART = frozenset(
     {
         "step",
@@ -148,12 +147,7 @@ class _Chart:
 
     def associations(self, block: Node, step: ast.Step) -> None:
         for node in block.all("action"):
-            qualifier = node.attrs.get("qualifier", "N").upper()
-            if qualifier not in QUALIFIERS:
-                self.error(
-                    node, f"unknown action qualifier '{qualifier}' (N, R, S, L, D, P, P0, P1, SD, DS, SL)"
-                )
-                continue
+            qualifier = node.attrs.get("qualifier", "N").upper()  # the checker knows them (E134)
             text = node.attrs.get("duration", "").strip()
             duration = self.texts.expr(text, node.span) if text else None
             ref, inline = node.child("reference"), node.child("inline")
