@@ -1,23 +1,16 @@
 """The engineering screen's live SFC view in chromium, on a bench running a chart program
 (tests/browser/sfc_bench/: the MIXER chart as `mix` on the panel rig): the chart drawn from the
 runtime's layout, a step lit when its X is TRUE and its T shown, and no refresh while the screen is
-hidden. Everything is set through the screen's own forcing form.
-
-Where the compiler runs charts, the chart moves by its transitions (`start` forced TRUE takes IDLE
-to FILL, `level` above 90 takes FILL to HEAT and STIR) and the flags are its own. Where it does not
-yet, the bench's chart declares a variable of each step's name with members X and T
-(sfc_flags_bench.toml), forced here: the same path browser -> HMI -> engineering API -> the
-runtime's variable access as the engine's flags.
+hidden. The chart moves by its transitions, its inputs forced through the screen's own forcing
+form: `start` TRUE takes IDLE to FILL, `level` above 90 takes FILL to HEAT and STIR.
 """
 
 from __future__ import annotations
 
 from tests.browser.conftest import REPO, Bench, shot
-from tests.ladder.test_plcopen_sfc_view import CHARTS_RUN
 
-BENCH = REPO / "tests" / "browser" / "sfc_bench"
-BENCH_PROJECT = BENCH / ("sfc_bench.toml" if CHARTS_RUN else "sfc_flags_bench.toml")
-CHART_FILE = "mixer_chart.xml" if CHARTS_RUN else "mixer_flags_chart.xml"
+BENCH_PROJECT = REPO / "tests" / "browser" / "sfc_bench" / "sfc_bench.toml"
+CHART_FILE = "mixer_chart.xml"
 BENCH_RIG = "panel"
 LIVE_MS = 8000
 FILL = '#sfc-view g.step[data-step="FILL"]'
@@ -72,13 +65,12 @@ def test_the_sfc_view_draws_the_chart_and_lights_the_active_steps(bench: Bench, 
     jumps = page.eval_on_selector_all("#sfc-view g.jump", "els => els.map(e => e.dataset.target)")
     assert jumps == ["IDLE", "IDLE"]
     assert page.locator("#sfc-view g.simultaneousDivergence line").count() == 2  # a double line
-    assert page.locator("#sfc-view g.step.active").count() == (1 if CHARTS_RUN else 0)  # IDLE
+    wait_active(page, IDLE, True)
+    assert page.locator("#sfc-view g.step.active").count() == 1
 
-    force(page, "mix.start" if CHARTS_RUN else "mix.Fill.X", "TRUE")
+    force(page, "mix.start", "TRUE")
     wait_active(page, FILL, True)
     assert page.locator('#sfc-view g.actions[data-step="FILL"].active').count() == 1
-    if not CHARTS_RUN:
-        force(page, "mix.Fill.T", "T#1s500ms")
     page.wait_for_function(  # FILL's T, counting while it is active
         "sel => /^T#[1-9]/.test(document.querySelector(sel + ' .elapsed').textContent)",
         arg=FILL,
@@ -90,13 +82,8 @@ def test_the_sfc_view_draws_the_chart_and_lights_the_active_steps(bench: Bench, 
     page.eval_on_selector(FILL, "el => el.scrollIntoView({block: 'center'})")
     shot(page, "engineering-sfc")
 
-    if CHARTS_RUN:  # FILL -> HEAT and STIR
-        force(page, "mix.level", "95.0")
-        wait_active(page, HEAT, True)
-    else:  # a step left: X FALSE again (nothing else writes it)
-        page.fill("#force-path", "mix.Fill.X")
-        page.fill("#force-value", "FALSE")
-        page.click("#force-path ~ button[type=submit]")
+    force(page, "mix.level", "95.0")  # FILL -> HEAT and STIR
+    wait_active(page, HEAT, True)
     wait_active(page, FILL, False)
 
     assert requests, "the view was not refreshed through the HMI's SFC route"

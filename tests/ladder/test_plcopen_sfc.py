@@ -519,9 +519,6 @@ def test_the_export_has_what_the_tc6_schema_requires(source):
 def test_an_imported_chart_written_as_st_reads_back_as_the_same_chart(tmp_path):
     """`plclab ladder import` writes the chart in the textual form of IEC 61131-3 (annex B)."""
     diags = Diagnostics()
-    probe = parse_st("PROGRAM P\nINITIAL_STEP S:\nEND_STEP\nEND_PROGRAM\n", "probe.st", diags)
-    if diags.items or probe.pous[0].sfc is None:
-        pytest.skip("the ST front end reads no charts yet")
     (tmp_path / "mixer.xml").write_text(project(MIXER), encoding="utf-8")
     out = tmp_path / "mixer.st"
     assert main(["ladder", "import", str(tmp_path / "mixer.xml"), "-o", str(out)]) == 0

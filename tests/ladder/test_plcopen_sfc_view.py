@@ -1,10 +1,6 @@
 """The SFC live view: a chart's layout (views/sfc.py) and GET /api/programs/{path}/sfc against a real
-lockstep Runtime, its step flags read as `<instance>.<STEP>.X` / `.T`.
-
-Where the compiler runs charts (`CHARTS_RUN`), the flags are the chart's own and the tests drive it
-by its transitions. Where it does not yet, they are real variables the tests write: the chart POU
-declares, for each step, a variable of the step's name whose members are X and T (the same names
-the engine gives the flags), which the engine would refuse as a clash.
+lockstep Runtime, its step flags read as `<instance>.<STEP>.X` / `.T` while the chart moves by its
+transitions.
 """
 
 from __future__ import annotations
@@ -13,44 +9,17 @@ import pytest
 
 from plc_runtime.engine.runtime import Runtime
 from plc_runtime.lang import ast
-from plc_runtime.lang.diagnostics import CompileError
 from plc_runtime.loader import load_sources
 from plc_runtime.project import load_project
 from plc_runtime.stdlib import LIBRARY
-from plc_runtime.views.sfc import layout
+from plc_runtime.views.sfc import layout, step_states
 from tests.api.client import api_client
-from tests.ladder.test_plcopen_sfc import LIGHTS, MIXER, VARS, project, textual_chart
+from tests.ladder.test_plcopen_sfc import LIGHTS, MIXER, project, textual_chart
 
-
-def charts_run() -> bool:
-    """Whether the compiler runs charts: a one-step chart compiles and its step is active."""
-    try:
-        plc = load_sources({"probe.st": "PROGRAM P\nINITIAL_STEP S:\nEND_STEP\nEND_PROGRAM\n"}, LIBRARY)
-    except CompileError:
-        return False
-    instance = plc.instantiate()
-    instance.scan(0)
-    return instance.read("S.X") is True
-
-
-CHARTS_RUN = charts_run()
-FLAGS = "TYPE STEPFLAGS : STRUCT X : BOOL; T : TIME; END_STRUCT; END_TYPE\n"
 CONFIG = "CONFIGURATION C\nRESOURCE R ON PLC\nTASK T (INTERVAL := T#10ms);\n"
 CONFIG += "PROGRAM mix WITH T : MIXER;\nEND_RESOURCE\nEND_CONFIGURATION\n"
-STEP_VARS = "".join(
-    f'<variable name="{s}"><type><derived name="STEPFLAGS"/></type></variable>'
-    for s in ("Idle", "Fill", "Heat", "Stir", "Drain")
-)
-CHART = project(
-    MIXER if CHARTS_RUN else MIXER.replace(VARS, VARS.replace("</localVars>", STEP_VARS + "</localVars>"))
-)
-LIGHT_VARS = "".join(
-    f'<variable name="{s}"><type><derived name="STEPFLAGS"/></type></variable>'
-    for s in ("Standstill", "Orange", "Red")
-)
-LIGHTS_CHART = project(
-    LIGHTS if CHARTS_RUN else LIGHTS.replace(VARS, VARS.replace("</localVars>", LIGHT_VARS + "</localVars>"))
-)
+CHART = project(MIXER)
+LIGHTS_CHART = project(LIGHTS)
 ROAD = """PROGRAM ROAD
 VAR north, south : LIGHTS; END_VAR
 north(); south();
@@ -111,7 +80,7 @@ def test_a_pou_without_a_chart_has_no_layout():
 
 @pytest.fixture
 def rt(tmp_path):
-    runtime = make_runtime(tmp_path, {"chart.xml": CHART, "main.st": FLAGS + CONFIG})
+    runtime = make_runtime(tmp_path, {"chart.xml": CHART, "main.st": CONFIG})
     yield runtime
     runtime.close()
 
@@ -132,7 +101,7 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
     view = client.get("/api/programs/chart.xml/sfc").json()
     assert (view["pou"], view["pous"], view["kind"]) == ("MIXER", ["MIXER"], "PROGRAM")
     assert (view["instance"], view["instances"], view["live"], view["detail"]) == ("MIX", ["MIX"], True, "")
-    assert flags(view)["FILL"] == (False, "T#0s") and flags(view)["IDLE"][0] is CHARTS_RUN
+    assert flags(view)["FILL"] == (False, "T#0s") and flags(view)["IDLE"][0] is True
     step = next(s for s in view["steps"] if s["name"] == "IDLE")
     assert (step["initial"], step["x"], step["y"], step["w"], step["h"]) == (True, 241, 14, 90, 34)
     assert [t["condition"] for t in view["transitions"]][:3] == [
@@ -145,13 +114,8 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
         "action": "ALARM", "qualifier": "L", "duration": "T#2s", "indicator": "HORN",
     }  # fmt: skip
 
-    if CHARTS_RUN:  # IDLE -> FILL on start
-        assert client.put("/api/variables/mix.start", json={"value": True}).status_code == 202
-        rt.run_for(1.5)
-    else:
-        assert client.put("/api/variables/mix.Fill.X", json={"value": True}).status_code == 202
-        assert client.put("/api/variables/mix.Fill.T", json={"value": "T#1s500ms"}).status_code == 202
-        rt.run_for(0.02)
+    assert client.put("/api/variables/mix.start", json={"value": True}).status_code == 202  # IDLE -> FILL
+    rt.run_for(1.5)
     view = client.get("/api/programs/chart.xml/sfc").json()
     fill = next(s for s in view["steps"] if s["name"] == "FILL")
     assert fill["active"] is True and 1_400_000 <= fill["elapsed_us"] <= 1_500_000
@@ -159,16 +123,13 @@ def test_the_view_shows_each_steps_flags_as_the_variables_hold_them(rt, client):
     assert flags(view)["IDLE"][0] is False
 
 
-@pytest.mark.skipif(CHARTS_RUN, reason="every step of a chart the compiler runs has its flags")
-def test_steps_without_flags_are_unknown(tmp_path):
-    rt = make_runtime(tmp_path, {"chart.xml": project(MIXER)})
-    try:
-        with api_client(rt) as client:
-            view = client.get("/api/programs/chart.xml/sfc").json()
-            assert view["live"] is True and all(s["active"] is None for s in view["steps"])
-            assert view["detail"].startswith("IDLE.X cannot be read (")
-    finally:
-        rt.close()
+def test_steps_whose_flags_cannot_be_read_are_unknown():
+    """A chart read against a program that has not got its steps: each step unknown, and why."""
+    chart = layout(textual_chart())
+    other = load_sources({"p.st": "PROGRAM P\nVAR x : INT; END_VAR\nEND_PROGRAM\n"}, LIBRARY).instantiate()
+    states = step_states(chart, other, "P")
+    assert [(s.active, s.elapsed) for s in states.values()] == [(None, None)] * 5
+    assert states["S0"].why.startswith("S0.X cannot be read (")
 
 
 def test_refusals_are_one_sentence(client):
@@ -185,18 +146,18 @@ def test_refusals_are_one_sentence(client):
 
 
 def test_a_function_blocks_chart_is_shown_in_each_of_its_instances(tmp_path):
-    rt = make_runtime(tmp_path, {"lights.xml": LIGHTS_CHART, "road.st": FLAGS + ROAD})
+    rt = make_runtime(tmp_path, {"lights.xml": LIGHTS_CHART, "road.st": ROAD})
     try:
         with api_client(rt) as client:
             assert client.post("/api/plc/run").status_code == 200
-            move = "road.south.start" if CHARTS_RUN else "road.south.Orange.X"  # STANDSTILL -> ORANGE
-            assert client.put(f"/api/variables/{move}", json={"value": True}).status_code == 202
+            # south: STANDSTILL -> ORANGE
+            assert client.put("/api/variables/road.south.start", json={"value": True}).status_code == 202
             rt.run_for(0.02)
             first = client.get("/api/programs/lights.xml/sfc").json()
             assert (first["kind"], first["instances"]) == ("FUNCTION_BLOCK", ["ROAD.NORTH", "ROAD.SOUTH"])
             assert first["instance"] == "ROAD.NORTH" and first["live"] is True
             active = [s["name"] for s in first["steps"] if s["active"]]
-            assert active == (["STANDSTILL"] if CHARTS_RUN else [])
+            assert active == ["STANDSTILL"]
             south = client.get("/api/programs/lights.xml/sfc?instance=road.south").json()
             assert south["instance"] == "ROAD.SOUTH"
             assert [s["name"] for s in south["steps"] if s["active"]] == ["ORANGE"]
