@@ -3,7 +3,8 @@
 The file becomes the same AST as ST: data types, POUs (interface and body), global variables,
 configurations, resources and tasks. ST bodies go through the ST parser; LD and FBD bodies are
 graphs of contacts, coils, blocks and variables joined by connections, lowered to ST statements
-by `graph.py`. Positions in errors are the XML element's line and column.
+by `graph.py`; SFC bodies become the POU's chart (`sfc.py`). Positions in errors are the XML
+element's line and column.
 """
 
 from __future__ import annotations
