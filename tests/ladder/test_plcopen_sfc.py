@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 
 from plc_runtime.cli import main
 from plc_runtime.lang import ast, st_text
-from plc_runtime.lang.compiler import diagnose
+from plc_runtime.lang.compiler import analyse, diagnose
 from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import Parser
@@ -528,3 +529,17 @@ def test_an_imported_chart_written_as_st_reads_back_as_the_same_chart(tmp_path):
         again = parse_st(text, "chart.st", diags)
         assert not diags.items
         assert shape(again.pous[0].sfc) == shape(unit.pous[0].sfc)
+
+
+def test_the_shipped_sfc_program_exports_and_imports_as_the_same_chart(tmp_path):
+    """ladder_programs/traffic_light_sfc.st, compiled, exported and imported: the same chart, and
+    the same program as ST once its export is read back (the engine runs it as before)."""
+    source = Path(__file__).resolve().parents[2] / "ladder_programs" / "traffic_light_sfc.st"
+    units, _, diags = analyse({"traffic_light_sfc.st": source.read_text(encoding="utf-8")}, LIBRARY)
+    assert not diags
+    xml = export(units, LIBRARY)
+    again, diags = load(xml, "traffic_light_sfc.xml")
+    assert not diags.items
+    charts = [p for p in units[0].pous if p.sfc is not None]
+    assert charts and [shape(p.sfc) for p in charts] == [shape(p.sfc) for p in again.pous if p.sfc]
+    assert not diagnose({"traffic_light_sfc.xml": xml}, LIBRARY)

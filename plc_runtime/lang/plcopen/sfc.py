@@ -290,9 +290,9 @@ class _Chart:
         return None, ast.Literal(part.span, False, "BOOL"), []
 
     def named(self, name: str, node: Node) -> tuple[ast.Expr | None, list[ast.Stmt]]:
-        """A `<transitions>` entry: ST `:= expr;` (as Beremiz saves it), an expression, or a body
-        that only assigns the transition's name is the condition; other ST statements, or an
-        LD/FBD network, assign the transition's name."""
+        """A `<transitions>` entry: ST `:= expr;` (as Beremiz saves it), an expression, or an
+        LD/FBD network that only feeds a coil or variable of the transition's name (as Beremiz
+        reads one) is the condition; ST statements, or any other network, assign the name."""
         body = node.child("body")
         lang = body.children[0] if body is not None and body.children else None
         if lang is not None and lang.tag == "ST":
@@ -302,8 +302,10 @@ class _Chart:
             if _is_expression(text, self.texts.path):
                 return self.texts.expr(text, lang.span), []
         statements = self.body_statements(node, f"transition '{name}'")
-        match statements:  # an LD/FBD network into a coil or variable of the name, as Beremiz reads it
-            case [ast.Assign(target=ast.Name(name=assigned), value=value)] if assigned == name:
+        match statements:
+            case [ast.Assign(target=ast.Name(name=assigned), value=value)] if lang is not None and (
+                lang.tag != "ST" and assigned == name
+            ):
                 return value, []
         return None, statements
 
