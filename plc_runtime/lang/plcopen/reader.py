@@ -3,8 +3,8 @@
 The file becomes the same AST as ST: data types, POUs (interface and body), global variables,
 configurations, resources and tasks. ST bodies go through the ST parser, IL bodies through
 lang/il.py; LD and FBD bodies are graphs of contacts, coils, blocks and variables joined by
-connections, lowered to ST statements by `graph.py`. Positions in errors are the XML element's
-line and column.
+connections, lowered to ST statements by `graph.py`; SFC bodies become the POU's chart (`sfc.py`).
+Positions in errors are the XML element's line and column.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from plc_runtime.lang.diagnostics import Diagnostics, Span
 from plc_runtime.lang.lexer import tokenize
 from plc_runtime.lang.parser import ParseError, Parser
 from plc_runtime.lang.plcopen.graph import Graph
+from plc_runtime.lang.plcopen.sfc import Texts, read_chart
 from plc_runtime.lang.plcopen.tree import POU_KINDS, SECTIONS, Incomplete, Node, read_xml
 
 _STRINGS = {"string": "STRING", "wstring": "WSTRING"}
@@ -191,8 +192,10 @@ class _Reader:
             pou.body = Graph(self.expr, self.diags, pou, lang).statements()
         elif lang.tag == "IL":
             return il.read_body(pou, text.text, text.span, self.path, self.diags)
+        elif lang.tag == "SFC":
+            pou.sfc = read_chart(node, lang, pou, Texts(self.path, self.diags, self.expr, self.statements))
         else:
-            message = f"{lang.tag} bodies are not supported (ST, IL, LD and FBD are)"
+            message = f"{lang.tag} bodies are not supported (ST, IL, LD, FBD and SFC are)"
             self.diags.error(lang.span, message, "E120")
         return pou
 
