@@ -194,7 +194,7 @@ class Instance:
         elif program is not None:
             pou = project.pous[program]
             self.name = pou.name
-            self.globals_vars = project.externals(pou.name)
+            self.globals_vars = project.standalone_globals(pou.name)
             self.globals = ns[externals_name(pou.name)](clock) if self.globals_vars else None
             self.tasks = []
             self.add_program(pou.name, pou, None)

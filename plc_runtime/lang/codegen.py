@@ -151,7 +151,7 @@ class _Generator:
                 self.function(info)
             else:
                 self.pou_class(info)
-            externals = list(self.project.externals(info.name).values())
+            externals = list(self.project.standalone_globals(info.name).values())
             if externals and info.kind == "PROGRAM":
                 self.globals_class(externals_name(info.name), externals)
         for conf in self.project.configurations.values():

@@ -7,7 +7,7 @@ RETAIN flag and %I/%Q/%M location; the configuration's tasks and which program r
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from plc_runtime.lang import ast
@@ -158,4 +158,20 @@ class CheckedProject:
                     found.setdefault(v.name, v)
                 elif isinstance(t, FbT) and t.cls is None:
                     pending.append(t.name)
+        return found
+
+    def standalone_globals(self, pou: str) -> dict[str, Var]:
+        """The globals of a PROGRAM run on its own: its VAR_EXTERNALs, each with the initial value
+        and RETAIN of the configuration's VAR_GLOBAL of that name and type (a configuration running
+        the program first), so the program reads what it reads inside that configuration."""
+        confs = sorted(
+            self.configurations.values(), key=lambda c: all(p.type_name != pou for p in c.programs)
+        )
+        found = self.externals(pou)
+        for name, var in found.items():
+            for conf in confs:
+                glob = conf.globals.get(name)
+                if glob is not None and str(glob.type) == str(var.type):
+                    found[name] = replace(var, init=glob.init, retain=glob.retain)
+                    break
         return found

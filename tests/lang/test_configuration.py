@@ -85,6 +85,36 @@ def test_a_program_with_externals_runs_alone_too():
     assert plc.read("shared") == 10 and plc.read("n") == 1
 
 
+GLOBAL_INITS = """
+PROGRAM READER
+VAR_EXTERNAL a : INT; b : INT; kept : DINT; END_VAR
+VAR_EXTERNAL CONSTANT k : INT; END_VAR
+VAR seen_a, seen_b, seen_k : INT; END_VAR
+seen_a := a; seen_b := b; seen_k := k; kept := kept + 1;
+END_PROGRAM
+CONFIGURATION C
+VAR_GLOBAL a : INT := 10; END_VAR
+VAR_GLOBAL CONSTANT k : INT := 7; END_VAR
+VAR_GLOBAL RETAIN kept : DINT := 100; END_VAR
+RESOURCE R ON PLC
+    VAR_GLOBAL b : INT := 20; END_VAR
+    TASK t (INTERVAL := T#10ms);
+    PROGRAM p WITH t : READER;
+END_RESOURCE
+END_CONFIGURATION
+"""
+
+
+@pytest.mark.parametrize(("name", "prefix"), [("C", "p."), ("READER", "")])
+def test_global_initial_values_reach_the_program_in_the_configuration_and_run_alone(name, prefix):
+    """A program run on its own reads its VAR_EXTERNALs' initial values from the configuration."""
+    plc = instance(GLOBAL_INITS, name)
+    plc.scan(0)
+    seen = [plc.read(f"{prefix}seen_{v}") for v in "abk"]
+    assert seen == [10, 20, 7] and plc.read("kept") == 101
+    assert {e.path: e.retain for e in plc.variables()}["KEPT"]
+
+
 def test_configuration_errors():
     bad = SOURCE.replace("WITH slow : CONSUMER", "WITH medium : CONSUMER").replace(
         "shared : INT;\n    start", "shared : DINT;\n    start"
