@@ -1,8 +1,9 @@
 """IEC 61131-3 edge detectors R_TRIG and F_TRIG, with the 3rd edition's ST bodies.
 
-Both memories M start FALSE. R_TRIG's M holds CLK, so a CLK already TRUE on the first call is a
-rising edge. F_TRIG's M holds NOT CLK, so a CLK FALSE on the first call is reported as a falling
-edge: the standard's own note on the first execution after a cold restart.
+R_TRIG's M holds CLK and starts FALSE, so a CLK already TRUE on the first call is a rising edge
+(as the counters' and TP's R_EDGE inputs). F_TRIG's M holds NOT CLK and starts TRUE (the
+standard's `M : BOOL := 1`, as MatIEC's library declares it), so a CLK that is FALSE from the
+first call on is never reported as a falling edge.
 """
 
 from __future__ import annotations
@@ -12,16 +13,17 @@ from ._base import Block, block, inp, out, state
 
 @block
 class _Trigger(Block):
-    """The parameters of both edge detectors and their memory M."""
+    """The parameters of both edge detectors."""
 
     CLK: bool = inp("BOOL", False)
     Q: bool = out("BOOL", False)
-    _m: bool = state(False)
 
 
 @block
 class R_TRIG(_Trigger):
     """Q := CLK AND NOT M; M := CLK."""
+
+    _m: bool = state(False)
 
     def __call__(self) -> None:
         clk = self.CLK
@@ -31,7 +33,9 @@ class R_TRIG(_Trigger):
 
 @block
 class F_TRIG(_Trigger):
-    """Q := NOT CLK AND NOT M; M := NOT CLK."""
+    """Q := NOT CLK AND NOT M; M := NOT CLK (M starts TRUE)."""
+
+    _m: bool = state(True)
 
     def __call__(self) -> None:
         m = not self.CLK

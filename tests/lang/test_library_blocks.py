@@ -49,8 +49,8 @@ def test_ctd_ctud_and_f_trig_sequences():
         plc.write("pulse", level)
         plc.scan(k + 1)
     assert plc.read("d.CV") == -1 and plc.read("d.Q") is True  # CTD counts on below 0
-    # F_TRIG as IEC defines it (M starts FALSE) also fires on the first call with CLK = FALSE.
-    assert plc.read("u.CV") == 3 and plc.read("u.QU") is True and plc.read("falls") == 4
+    # F_TRIG's M starts TRUE: the first call with CLK = FALSE is no falling edge.
+    assert plc.read("u.CV") == 3 and plc.read("u.QU") is True and plc.read("falls") == 3
 
 
 def test_integral_of_a_constant_on_a_fixed_cycle():

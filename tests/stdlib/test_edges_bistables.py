@@ -26,10 +26,12 @@ def test_f_trig_sequence(bench):
 
 
 def test_first_call_after_cold_restart(bench):
-    """The 3rd edition's note: R_TRIG fed TRUE and F_TRIG fed FALSE both report an edge at first."""
+    """R_TRIG fed TRUE reports an edge at first (M starts FALSE); F_TRIG fed FALSE does not (M
+    starts TRUE), and its first falling edge is the first TRUE-to-FALSE change of CLK."""
     assert outputs(bench, R_TRIG, [True, True]) == [True, False]
     assert outputs(bench, R_TRIG, [False]) == [False]
-    assert outputs(bench, F_TRIG, [False, False]) == [True, False]
+    assert outputs(bench, F_TRIG, [False, False]) == [False, False]
+    assert outputs(bench, F_TRIG, [False, True, False]) == [False, False, True]
     assert outputs(bench, F_TRIG, [True]) == [False]
 
 
