@@ -7,6 +7,7 @@ VAR ... END_VAR block's variables into a scope, with their locations and folded 
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from typing import Any
 
@@ -42,7 +43,25 @@ _LOCATION_HOLDS = {
 }
 
 
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def identifier(ctx: Context, spelling: str, span: Span) -> None:
+    """Refuse a declared name that is not an IEC 61131-3 identifier (6.1.2: letters, digits and
+    single underscores): the generated Python keeps every such name as it is, and only those."""
+    if not _IDENTIFIER.fullmatch(spelling):
+        ctx.error("E101", span, f"'{spelling}' is not a name: use letters, digits and '_', not a digit first")
+    elif "__" in spelling:
+        ctx.error(
+            "E101",
+            span,
+            f"'{spelling}' has two underscores in a row, which IEC 61131-3 does not allow in a name "
+            f"(e.g. '{re.sub('_+', '_', spelling).strip('_') or 'x'}')",
+        )
+
+
 def declare_type(ctx: Context, decl: ast.TypeDecl) -> None:
+    identifier(ctx, decl.name, decl.span)
     if decl.name in ctx.type_decls or decl.name in ELEMENTARY:
         ctx.error("E003", decl.span, f"type '{decl.name}' is already declared")
         return
@@ -50,6 +69,7 @@ def declare_type(ctx: Context, decl: ast.TypeDecl) -> None:
 
 
 def declare_pou(ctx: Context, pou: ast.Pou) -> None:
+    identifier(ctx, pou.name, pou.span)
     if pou.name in ctx.pou_decls:
         first = ctx.pou_decls[pou.name].span
         ctx.error("E003", pou.span, f"'{pou.name}' is already declared (at {first.path}:{first.line})")
@@ -192,6 +212,7 @@ def _enum_type(ctx: Context, spec: ast.EnumType, name: str | None) -> Type:
         if expr is not None:
             v = constants.integer(ctx, expr, "enumeration value")
             nxt = v if v is not None else nxt
+        identifier(ctx, value_name, spec.span)
         if value_name in values:
             ctx.error("E003", spec.span, f"enumeration value '{value_name}' appears twice")
         values[value_name] = nxt
@@ -206,6 +227,7 @@ def _struct_type(ctx: Context, spec: ast.StructType, name: str | None) -> Type:
     fields: dict[str, Type] = {}
     struct = StructT(name or "STRUCT", fields)
     for decl in spec.fields:
+        identifier(ctx, decl.spelling, decl.span)
         if decl.name in fields:
             ctx.error("E003", decl.span, f"field '{decl.spelling}' is declared twice")
             continue
@@ -276,6 +298,7 @@ def section(ctx: Context, section: ast.VarSection, into: dict[str, Var], pou_kin
         )
         return
     for decl in section.decls:
+        identifier(ctx, decl.spelling, decl.span)
         if decl.name in into:
             first = into[decl.name].span
             ctx.error(
