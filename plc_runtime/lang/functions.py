@@ -14,7 +14,6 @@ from dataclasses import dataclass, replace
 from plc_runtime.lang.types import (
     ANY_INT,
     ANY_REAL,
-    BOOL,
     DATES,
     DINT,
     ELEMENTARY,
@@ -173,10 +172,6 @@ class StdFunc:
     lenient: Callable[[list[Type]], tuple[str, str] | None] = lambda types: None
 
 
-def _num(t: Type) -> bool:
-    return is_kind(t, "INT", "BIT", "REAL", "TIME")
-
-
 def _common_all(types: list[Type]) -> Type | None:
     result: Type | None = types[0]
     for t in types[1:]:
@@ -213,19 +208,6 @@ def _math(pyfunc: str) -> StdFunc:
         return result, [result]
 
     return StdFunc("", ("IN",), resolve, lambda c, t, r: f"{pyfunc}({c[0]})")
-
-
-def _compare(op: str) -> StdFunc:
-    def resolve(types: list[Type]) -> Resolved | str:
-        result = _common_all(types)
-        if result is None:
-            return "arguments have incompatible types " + ", ".join(map(str, types))
-        return BOOL, [result] * len(types)
-
-    def emit(c: list[str], t: list[Type], r: Type) -> str:
-        return "(" + " and ".join(f"{a} {op} {b}" for a, b in zip(c, c[1:], strict=False)) + ")"
-
-    return StdFunc("", ("IN1", "IN2"), resolve, emit, extensible=True)
 
 
 def _shift(kind: str) -> StdFunc:
@@ -338,7 +320,13 @@ def _move(types: list[Type]) -> Resolved | str:
     return base_of(types[0]), [types[0]]
 
 
-_any_of = _same(_num, "numeric")
+def _elementary(t: Type) -> bool:
+    """ANY_ELEMENTARY, what MAX, MIN and LIMIT take: every type the comparisons order (not an
+    enumeration, whose values compare only with = and <>)."""
+    return is_kind(t, "INT", "BIT", "REAL", "TIME", "BOOL", *DATES) or is_string(t)
+
+
+_any_of = _same(_elementary, "elementary (number, bit string, BOOL, TIME, date or STRING)")
 
 
 def _limit_emit(c: list[str], t: list[Type], r: Type) -> str:
@@ -372,12 +360,6 @@ _TABLE: dict[str, StdFunc] = {
     "MUX": StdFunc(
         "", ("K", "IN0", "IN1"), _mux, lambda c, t, r: f"_mux({c[0]}, ({', '.join(c[1:])},))", extensible=True
     ),
-    "GT": _compare(">"),
-    "GE": _compare(">="),
-    "EQ": _compare("=="),
-    "LE": _compare("<="),
-    "LT": _compare("<"),
-    "NE": StdFunc("", ("IN1", "IN2"), _compare("!=").resolve, lambda c, t, r: f"({c[0]} != {c[1]})"),
     "SHL": _shift("SHL"),
     "SHR": _shift("SHR"),
     "ROL": _shift("ROL"),
@@ -447,10 +429,10 @@ def _conversion(src: Type | None, dst: Type) -> StdFunc:
 
 @dataclass(frozen=True)
 class OperatorFunc:
-    """A standard function that names an operator (IEC 61131-3 tables of arithmetic, bitwise and
-    time functions: `ADD(a, b)` is `a + b`), so it is checked and compiled as that expression and the
-    two forms cannot differ. `kinds` are the type kinds each input must have (the typed time
-    functions), empty for the overloaded ones."""
+    """A standard function that names an operator (IEC 61131-3 tables of arithmetic, bitwise,
+    comparison and time functions: `ADD(a, b)` is `a + b`, `GT(a, b, c)` is `a > b AND b > c`),
+    so it is checked and compiled as that expression and the two forms cannot differ. `kinds` are
+    the type kinds each input must have (the typed time functions), empty for the overloaded ones."""
 
     name: str
     op: str
@@ -473,6 +455,12 @@ OPERATORS: dict[str, OperatorFunc] = {
         OperatorFunc("OR", "OR", _TWO, True),
         OperatorFunc("XOR", "XOR", _TWO, True),
         OperatorFunc("NOT", "NOT", ("IN",)),
+        OperatorFunc("GT", ">", _TWO, True),
+        OperatorFunc("GE", ">=", _TWO, True),
+        OperatorFunc("EQ", "=", _TWO, True),
+        OperatorFunc("LE", "<=", _TWO, True),
+        OperatorFunc("LT", "<", _TWO, True),
+        OperatorFunc("NE", "<>", _TWO),
         OperatorFunc("ADD_TIME", "+", _TWO, kinds=(("TIME",), ("TIME",))),
         OperatorFunc("SUB_TIME", "-", _TWO, kinds=(("TIME",), ("TIME",))),
         OperatorFunc("MUL_TIME", "*", _TWO, kinds=(("TIME",), _ANY_NUM)),

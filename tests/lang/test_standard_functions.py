@@ -76,6 +76,41 @@ def test_operator_function_mistakes_name_the_place_and_the_rule(body, message):
     assert any(m.startswith(message) for m in msgs), msgs
 
 
+COLORS = "TYPE COLOR : (RED, GREEN, BLUE); END_TYPE"
+
+
+def test_comparison_functions_chain_and_compare_as_their_operators():
+    body = (
+        "a := GT(3, 2, 1); b := GT(3, 2, 2); c := GE(i, 3, 3); d := EQ(e, RED, e);"
+        "f := NE(e, BLUE); g := LT(i, r); h := LE(T#1s, T#1s, T#2s) AND EQ(IN1 := 1, IN2 := 1, IN3 := 1);"
+    )
+    plc = run(body, "a, b, c, d, f, g, h : BOOL; i : INT := 3; r : REAL := 2.5; e : COLOR;", extra=COLORS)
+    assert [plc.read(v) for v in "abcdfgh"] == [True, False, True, True, True, False, True]
+
+
+@pytest.mark.parametrize(("call", "operator"), [("GT(e, f)", "e > f"), ("LE(e, f, e)", "e <= f")])
+def test_a_comparison_function_is_refused_exactly_as_its_operator(call, operator):
+    def refused(expr: str) -> list[str]:
+        return [
+            m.split(": ", 1)[1]
+            for m in errors(program(f"b := {expr};", "b : BOOL; e, f : COLOR;", extra=COLORS))
+        ]
+
+    assert refused(call) == refused(operator) == ["cannot compare COLOR and COLOR"]
+
+
+def test_max_min_and_limit_take_every_elementary_type_and_refuse_enumerations():
+    body = (
+        "t := MAX(T#1s, T#2s, T#500ms); u := LIMIT(T#1s, T#5s, T#2s); s := MIN('b', 'a');"
+        "d := MAX(D#2024-01-01, D#2023-01-01); b := MAX(FALSE, TRUE); c := MUX(2, RED, GREEN, BLUE);"
+    )
+    plc = run(body, "t, u : TIME; s : STRING; d : DATE; b : BOOL; c : COLOR;", extra=COLORS)
+    assert plc.read("t") == 2_000_000 and plc.read("u") == 2_000_000 and plc.read("s") == "a"
+    assert plc.read_text("d") == "D#2024-01-01" and plc.read("b") is True and plc.read("c") == "BLUE"
+    found = errors(program("c := MAX(c, RED);", "c : COLOR;", extra=COLORS))
+    assert len(found) == 1 and "MAX needs elementary" in found[0] and "got COLOR" in found[0]
+
+
 def test_the_time_functions():
     body = (
         "t1 := ADD_TIME(T#1s, T#500ms); t2 := SUB_TIME(T#1s, T#1500ms); t3 := MUL_TIME(T#1s, 2.5);"

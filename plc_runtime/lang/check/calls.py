@@ -12,7 +12,7 @@ from plc_runtime.lang.check.context import ERROR, Context, describe
 from plc_runtime.lang.check.resolved import FbCall, FunctionCall, OperatorCall, StdCall
 from plc_runtime.lang.functions import OPERATORS, OperatorFunc, StdFunc, lookup
 from plc_runtime.lang.model import PouInfo, Var
-from plc_runtime.lang.types import FbT, Type, is_kind, widens
+from plc_runtime.lang.types import BOOL, FbT, Type, is_kind, widens
 
 
 def statement(ctx: Context, call: ast.Call) -> None:
@@ -297,6 +297,18 @@ def _operator_call(ctx: Context, call: ast.Call, op: OperatorFunc) -> Type:
     if op.op == "NOT":
         node = ast.Unary(call.span, "NOT", ordered[0])
         node.ty = expressions.unary(ctx, node, ordered[0].ty)
+    elif op.op in expressions.COMPARISONS:  # GT(a, b, c): a > b AND b > c
+        pairs: list[ast.Expr] = []
+        for left, right in zip(ordered, ordered[1:], strict=False):
+            pair = ast.Binary(call.span, op.op, left, right)
+            pair.ty = expressions.binary(ctx, pair, left.ty, right.ty)
+            if pair.ty is ERROR:
+                return ERROR
+            pairs.append(pair)
+        node = pairs[0]
+        for pair in pairs[1:]:
+            node = ast.Binary(call.span, "AND", node, pair)
+            node.ty = BOOL
     else:
         node = ordered[0]
         for right in ordered[1:]:
