@@ -306,8 +306,8 @@ def _operator_call(ctx: Context, call: ast.Call, op: OperatorFunc) -> Type:
                 return ERROR
             pairs.append(pair)
         node = pairs[0]
-        for pair in pairs[1:]:
-            node = ast.Binary(call.span, "AND", node, pair)
+        for later in pairs[1:]:
+            node = ast.Binary(call.span, "AND", node, later)
             node.ty = BOOL
     else:
         node = ordered[0]
