@@ -94,13 +94,18 @@ def check_files(
     return unreadable + diagnose(sources, library if library is not None else default_library(), strict)
 
 
-def load_files(paths: Iterable[str | Path], library: Mapping[str, type] | None = None) -> Application:
-    return load_sources(read_sources(paths), library)
+def load_files(
+    paths: Iterable[str | Path], library: Mapping[str, type] | None = None, strict: bool = False
+) -> Application:
+    return load_sources(read_sources(paths), library, strict)
 
 
-def load_sources(sources: Mapping[str, str], library: Mapping[str, type] | None = None) -> Application:
-    """Compile sources (path → text) once; raises CompileError with every diagnostic."""
-    return Application(build(sources, library if library is not None else default_library()))
+def load_sources(
+    sources: Mapping[str, str], library: Mapping[str, type] | None = None, strict: bool = False
+) -> Application:
+    """Compile sources (path → text) once; raises CompileError with every diagnostic (`strict`:
+    the warnings are errors). The application keeps the warnings it compiled with."""
+    return Application(build(sources, library if library is not None else default_library(), strict))
 
 
 @dataclass(frozen=True)
@@ -135,6 +140,11 @@ class Application:
     def __init__(self, compiled: Compiled) -> None:
         self.compiled = compiled
         self.project = compiled.project
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        """What IEC 61131-3 forbids and the project does anyway (W001...), as compiled."""
+        return self.compiled.warnings
 
     @property
     def watchdog(self):

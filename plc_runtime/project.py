@@ -137,6 +137,7 @@ class Project:
     sim: Sim = Sim()
     opcua: OpcUa = OpcUa()
     state_dir: Path | None = None  # None: `<project stem>.state` beside the project file
+    strict: bool = False  # [program] strict: the compiler's warnings (W001...) are errors
 
     @property
     def state(self) -> Path:
@@ -253,8 +254,9 @@ class _ProjectReader:
             data,
             "",
             ("name", "programs", "run", "task", "tasks", "io_task", "retain", "safe_outputs", "devices",
-             "tags", "api", "watch", "sim", "state_dir", "opcua"),
+             "tags", "api", "watch", "sim", "state_dir", "opcua", "program"),
         )  # fmt: skip
+        program = self.table(top.get("program", {}), "program", ("strict",))
         programs = self.get(top, "programs", "", list)
         if not programs or not all(isinstance(p, str) for p in programs):
             raise self.fail("programs", 'list the program files, e.g. programs = ["silva2013.st"]')
@@ -297,6 +299,7 @@ class _ProjectReader:
             sim=self.sim(top.get("sim", {}), names),
             opcua=self.opcua(top.get("opcua", {})),
             state_dir=self.base / state if (state := self.get(top, "state_dir", "", str)) else None,
+            strict=self.get(program, "strict", "program", bool, Project.strict),
         )
         return project
 

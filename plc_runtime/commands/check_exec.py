@@ -73,6 +73,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--print", dest="print_vars", metavar="a,b.c", help="variables to print after --cycles")
     run.add_argument("--json", action="store_true", help="print one JSON object per read (TIME as T#...)")
     run.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse what IEC 61131-3 forbids and other runtimes accept (the warnings, printed first)",
+    )
+    run.add_argument(
         "--budget-ms",
         type=float,
         default=1000.0,
@@ -105,10 +110,12 @@ def _count(n: int, what: str) -> str:
 
 def run_exec(args: argparse.Namespace) -> int:
     try:
-        app = load_files(args.files)
+        app = load_files(args.files, strict=args.strict)
     except CompileError as err:
         print(err, file=sys.stderr)
         return 1
+    if app.warnings:
+        print(format_diagnostics(app.warnings, app.compiled.sources), file=sys.stderr)
     budget = args.budget_ms / 1000.0
     watchdog = ScanWatchdog(ScanWatchdog.poll_for(budget))
     try:

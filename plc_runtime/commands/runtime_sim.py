@@ -28,7 +28,7 @@ from plc_runtime.engine.events import DeployFinished, DeviceChanged, Faulted, Re
 from plc_runtime.engine.runtime import Runtime, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import lockstep, realtime
-from plc_runtime.lang.diagnostics import CompileError
+from plc_runtime.lang.diagnostics import CompileError, format_diagnostic
 from plc_runtime.loader import UnknownVariable
 from plc_runtime.project import Project, ProjectError, load_project
 from plc_runtime.sim_events import (
@@ -384,6 +384,8 @@ def run_runtime(args: argparse.Namespace) -> int:
     if project.watch:
         watcher = FileWatcher(runtime, project.programs)
         closers.append(watcher.close)
+    for diag in runtime.loaded.app.warnings:
+        print(format_diagnostic(diag), file=sys.stderr)
     for warning in runtime.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     runtime.subscribe(_print_event)
@@ -422,11 +424,13 @@ def _print_event(event: RuntimeEvent) -> None:
         report = event.report
         if report.ok:
             print(f"runtime: deployed; kept {len(report.kept)}, reset {report.reset or 'none'}", flush=True)
+            for d in report.diagnostics:
+                print(format_diagnostic(d), file=sys.stderr, flush=True)
             for warning in report.warnings:
                 print(f"warning: {warning}", file=sys.stderr, flush=True)
         else:
             for d in report.diagnostics:
-                print(f"{d.path}:{d.line}:{d.col}: error: {d.message}", file=sys.stderr, flush=True)
+                print(format_diagnostic(d), file=sys.stderr, flush=True)
             print("runtime: deploy refused; the running program is unchanged", file=sys.stderr, flush=True)
     elif isinstance(event, RetainProblems):
         for problem in event.problems:

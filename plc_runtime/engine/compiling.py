@@ -60,11 +60,12 @@ class Request:
     run: str | None  # the project's `run`, checked like a deploy checks it
     program: bool  # True: send the program back (a deploy); False: only the diagnostics
     cpu_s: int  # processor time the compile may use
+    strict: bool = False  # the warnings are errors (the project's [program] strict)
 
 
 @dataclass(frozen=True)
 class Reply:
-    diagnostics: bytes  # chunked pickle of the list of diagnostics
+    diagnostics: bytes  # chunked pickle of the list of diagnostics (only warnings: it compiled)
     unknown_run: str  # the `run` names nothing: why (UnknownVariable's text), else ""
     model: bytes = b""  # chunked pickle of the CheckedProject without statement bodies
     code: bytes = b""  # the marshalled module code
@@ -109,18 +110,19 @@ def _portable(project: CheckedProject) -> tuple[CheckedProject, list[Any]]:
 def serve(request: Request) -> Reply:
     """Compile as `Runtime` does in its own process: build, then the `run` it would instantiate."""
     try:
-        app = load_sources(request.sources)
+        app = load_sources(request.sources, strict=request.strict)
         app.instantiate(request.run)
     except CompileError as err:
         return Reply(dumps_chunked(err.diagnostics, err.diagnostics), "")
     except UnknownVariable as exc:
         return Reply(dumps_chunked([], []), str(exc))
+    warnings = dumps_chunked(app.warnings, app.warnings)
     if not request.program:
-        return Reply(dumps_chunked([], []), "")
+        return Reply(warnings, "")
     compiled = app.compiled
     model, parts = _portable(compiled.project)
     return Reply(
-        dumps_chunked([], []),
+        warnings,
         "",
         dumps_chunked(model, parts),
         marshal.dumps(compiled.code),
@@ -165,16 +167,21 @@ class CompileWorker:
         self._closed = False
         self.library = default_library()
 
-    def check(self, sources: Mapping[str, str], run: str | None, wait: bool = True) -> None:
-        """Raise CompileError (every diagnostic) or UnknownVariable (`run`), as loading would."""
-        self._compile(Request(dict(sources), run, False, self.cpu_s), wait)
+    def check(
+        self, sources: Mapping[str, str], run: str | None, strict: bool = False, wait: bool = True
+    ) -> list[Diagnostic]:
+        """The warnings; raise CompileError (every diagnostic) or UnknownVariable (`run`), as
+        loading would."""
+        return self._compile(Request(dict(sources), run, False, self.cpu_s, strict), wait)[1]
 
-    def build(self, sources: Mapping[str, str], run: str | None, wait: bool = True) -> Application:
-        """The compiled application, loaded here; raises like `check`."""
-        reply = self._compile(Request(dict(sources), run, True, self.cpu_s), wait)
+    def build(
+        self, sources: Mapping[str, str], run: str | None, strict: bool = False, wait: bool = True
+    ) -> Application:
+        """The compiled application, loaded here with its warnings; raises like `check`."""
+        reply, warnings = self._compile(Request(dict(sources), run, True, self.cpu_s, strict), wait)
         model = loads_chunked(reply.model)
         code = marshal.loads(reply.code)
-        compiled: Compiled = load(model, reply.python.decode(), code, dict(sources), self.library)
+        compiled: Compiled = load(model, reply.python.decode(), code, dict(sources), self.library, warnings)
         return Application(compiled)
 
     def close(self) -> None:
@@ -188,7 +195,7 @@ class CompileWorker:
                 self._stop(self._proc)
                 self._proc = None
 
-    def _compile(self, request: Request, wait: bool) -> Reply:
+    def _compile(self, request: Request, wait: bool) -> tuple[Reply, list[Diagnostic]]:
         if not self._lock.acquire(blocking=wait):
             raise CompileBusy("a compile is running; try again when it has finished")
         try:
@@ -196,11 +203,11 @@ class CompileWorker:
         finally:
             self._lock.release()
         diagnostics = loads_chunked(reply.diagnostics)
-        if diagnostics:
+        if any(d.severity == "error" for d in diagnostics):
             raise CompileError(diagnostics)
         if reply.unknown_run:
             raise UnknownVariable(reply.unknown_run)
-        return reply
+        return reply, diagnostics
 
     def _ask(self, request: Request) -> Reply:
         """Hand the request to the worker started ahead, read its reply, start the next worker."""

@@ -44,7 +44,7 @@ class Fault:
 @dataclass(frozen=True)
 class DeployReport:
     ok: bool
-    diagnostics: list[Diagnostic] = field(default_factory=list)
+    diagnostics: list[Diagnostic] = field(default_factory=list)  # refused: errors, warnings; else warnings
     kept: list[str] = field(default_factory=list)
     reset: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)

@@ -66,7 +66,7 @@ def plan(project: Project, deploys: DeployStore | None = None) -> Plan:
     try:
         loaded = compile_here(project, last.sources, clock, image)
     except CompileError as err:
-        first = err.diagnostics[0]
+        first = next(d for d in err.diagnostics if d.severity == "error")
         where = format_diagnostic(replace(first, path=file_name(first.path, project.path.parent)))
         more = f" and {len(err.diagnostics) - 1} more errors" if len(err.diagnostics) > 1 else ""
         return files_plan(f"booted the program files: {last} no longer compiles ({where}{more})", last.retain)
@@ -78,7 +78,7 @@ def compile_here(
 ) -> programs.Loaded:
     """Compile in this process and instantiate; a `run` naming nothing is reported like a compile error."""
     try:
-        return instantiate(project, load_sources(sources), clock, image)
+        return instantiate(project, load_sources(sources, strict=project.strict), clock, image)
     except UnknownVariable as exc:
         raise unknown_run(project, exc, sources) from None
 

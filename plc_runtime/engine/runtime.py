@@ -329,7 +329,8 @@ class Runtime:
         return dict(self._sources)
 
     def validate(self, sources: Mapping[str, str], *, wait: bool = True) -> list[Diagnostic]:
-        """Compile errors of the sources (files not given keep their running text); empty when clean.
+        """Compile errors and warnings of the sources (files not given keep their running text);
+        empty when clean, no error among them when they would deploy.
 
         `wait=False`: CompileBusy instead of waiting while another compile runs (real time)."""
         merged = {**self._sources, **sources}
@@ -337,14 +338,12 @@ class Runtime:
             if self._compiling_apart:
                 assert self._compiler is not None
                 try:
-                    self._compiler.check(merged, self.project.run, wait)
+                    return self._compiler.check(merged, self.project.run, self.project.strict, wait)
                 except UnknownVariable as exc:
                     raise unknown_run(self.project, exc, merged) from None
-            else:
-                self._load(merged)
+            return list(self._load(merged).app.warnings)
         except CompileError as err:
             return err.diagnostics
-        return []
 
     def deploy(self, sources: Mapping[str, str], *, wait: bool = True) -> DeployReport:
         """Compile, then swap between two scans keeping every variable whose name and type still match.
@@ -370,7 +369,9 @@ class Runtime:
                     deployed = Deployed(snapshot.time, self.generation, merged, disk, snapshot)
                 not_kept = self._keep(deployed)
                 warnings = [*loaded.warnings, *not_kept]
-                report = DeployReport(True, [], kept, reset, warnings, deployed.generation)
+                report = DeployReport(
+                    True, list(loaded.app.warnings), kept, reset, warnings, deployed.generation
+                )
         finally:
             self._deploy_lock.release()
         self._emit(DeployFinished(report))
@@ -401,7 +402,7 @@ class Runtime:
             return compile_here(self.project, sources, self.clock, self.image)
         assert self._compiler is not None
         try:
-            app = self._compiler.build(sources, self.project.run, wait)
+            app = self._compiler.build(sources, self.project.run, self.project.strict, wait)
             return instantiate(self.project, app, self.clock, self.image)
         except UnknownVariable as exc:
             raise unknown_run(self.project, exc, sources) from None

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import PurePath
 from types import CodeType
 
@@ -29,7 +29,8 @@ FRONT_ENDS: dict[str, FrontEnd] = {".st": parse, ".ld": ladder.parse, ".xml": pl
 
 @dataclass
 class Compiled:
-    """A compiled project: the checked model, the generated Python, its code and live namespace."""
+    """A compiled project: the checked model, the generated Python, its code and live namespace,
+    and the warnings it compiled with (W001..., what IEC forbids and other runtimes accept)."""
 
     project: CheckedProject
     python: str
@@ -37,6 +38,7 @@ class Compiled:
     watchdog: Watchdog
     sources: dict[str, str]
     code: CodeType
+    warnings: list[Diagnostic] = field(default_factory=list)
 
     def pou_class(self, name: str) -> type:
         """The class of a PROGRAM or FUNCTION_BLOCK (construct with `(clock, globals)`)."""
@@ -84,16 +86,17 @@ def diagnose(
         try:
             build(sources, library)
         except CompileError as err:
-            diags.items.extend(err.diagnostics)
+            diags.items.extend(d for d in err.diagnostics if d.severity == "error")
     return diags.sorted()
 
 
-def build(sources: Mapping[str, str], library: Mapping[str, type]) -> Compiled:
-    """Compile a project once (per deploy); raises CompileError listing every error."""
+def build(sources: Mapping[str, str], library: Mapping[str, type], strict: bool = False) -> Compiled:
+    """Compile a project once (per deploy); raises CompileError listing every error and warning
+    (`strict`: the warnings are errors); the compiled project keeps its warnings."""
     sources = dict(sources)
-    _, project, diags = analyse(sources, library)
+    _, project, diags = analyse(sources, library, strict)
     if diags:
-        raise CompileError(diags.errors, sources)
+        raise CompileError(diags.items, sources)
     try:
         python, starts = generate(project)
         code = compile(python, "<plc program>", "exec")
@@ -105,11 +108,16 @@ def build(sources: Mapping[str, str], library: Mapping[str, type]) -> Compiled:
         raise CompileError([Diagnostic.at(span, message, "E013")], sources) from None
     except Exception as exc:  # noqa: BLE001
         raise _internal(project, sources, exc) from exc
-    return load(project, python, code, sources, library)
+    return load(project, python, code, sources, library, diags.sorted())
 
 
 def load(
-    project: CheckedProject, python: str, code: CodeType, sources: dict[str, str], library: Mapping[str, type]
+    project: CheckedProject,
+    python: str,
+    code: CodeType,
+    sources: dict[str, str],
+    library: Mapping[str, type],
+    warnings: list[Diagnostic] | None = None,
 ) -> Compiled:
     """Run the module body of a compiled project (`build`'s last step, or a compile done elsewhere:
     plc_runtime.engine.compiling); raises CompileError if it fails."""
@@ -120,7 +128,7 @@ def load(
         exec(code, namespace)  # noqa: S102 - our own generated code
     except Exception as exc:  # noqa: BLE001
         raise _internal(project, sources, exc) from exc
-    return Compiled(project, python, namespace, watchdog, sources, code)
+    return Compiled(project, python, namespace, watchdog, sources, code, warnings or [])
 
 
 def _internal(project: CheckedProject, sources: Mapping[str, str], exc: Exception) -> CompileError:

@@ -94,8 +94,10 @@ class CompileError(Exception):
 
 
 def format_diagnostic(diag: Diagnostic, source: str | None = None) -> str:
-    """`path:line:col: error: message`, then the offending source line and a caret under the column."""
-    head = f"{diag.path}:{diag.line}:{diag.col}: {diag.severity}: {diag.message}"
+    """`path:line:col: error: message`, then the offending source line and a caret under the column;
+    a warning's (or, strict, an error's) dialect rule follows the message: `... [W002]`."""
+    rule = f" [{diag.code}]" if diag.code.startswith("W") else ""
+    head = f"{diag.path}:{diag.line}:{diag.col}: {diag.severity}: {diag.message}{rule}"
     if source is None:
         return head
     lines = source.splitlines()

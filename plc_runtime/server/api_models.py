@@ -134,7 +134,11 @@ class DeployOut(BaseModel):
     generation: int = Field(description="the new program's generation", examples=[1])
     kept: list[str] = Field(description="top-level variables that kept their value", examples=[["N", "T"]])
     reset: list[str] = Field(description="top-level variables new or changed in type", examples=[["Z"]])
-    warnings: list[str]
+    warnings: list[str] = Field(description="the runtime's notes on the new program (tasks, addresses)")
+    diagnostics: list[DiagnosticOut] = Field(
+        default_factory=list,
+        description="the compiler's warnings (W001...: what IEC 61131-3 forbids and other runtimes accept)",
+    )
 
 
 class VariableOut(BaseModel):

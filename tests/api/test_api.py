@@ -384,3 +384,38 @@ def test_validate_gives_each_diagnostic_its_code_and_where_it_ends(client):
     d = client.post("/api/validate", json={"sources": {"main.st": undeclared}}).json()["diagnostics"][0]
     assert (d["code"], d["line"], d["col"], d["end_line"], d["end_col"]) == ("E001", 20, 10, 20, 17)
     assert d["text"] == "main.st:20:10: error: 'nothere' is not declared"
+
+
+# `q := flag;` stores a BOOL in an INT (W002): accepted with a warning, refused when strict.
+LENIENT = PROGRAM.replace("q := 100 / divisor;", "q := flag;").replace("gone : INT := 7;", "flag : BOOL;")
+
+
+def test_validate_and_deploy_answer_the_warnings_and_the_program_shows_them(rt, running):
+    checked = running.post("/api/validate", json={"sources": {"main.st": LENIENT}}).json()
+    assert checked["ok"] is True
+    [d] = checked["diagnostics"]
+    assert (d["severity"], d["code"], d["line"], d["col"]) == ("warning", "W002", 25, 6)
+    assert d["text"].startswith("main.st:25:6: warning: assign BOOL to INT") and d["text"].endswith("[W002]")
+    deployed = running.post("/api/deploy", json={"sources": {"main.st": LENIENT}}).json()
+    assert deployed["ok"] is True and deployed["diagnostics"] == [d]
+    assert running.get("/api/programs/main.st").json()["diagnostics"] == [d]
+
+
+def test_a_strict_project_refuses_the_warnings_at_validate_and_deploy(tmp_path):
+    (tmp_path / "main.st").write_text(PROGRAM, encoding="utf-8")
+    (tmp_path / "project.toml").write_text(
+        'name = "strict"\nprograms = ["main.st"]\n[program]\nstrict = true\n', encoding="utf-8"
+    )
+    rt = Runtime.from_project(load_project(tmp_path / "project.toml"), lockstep=True)
+    try:
+        with api_client(rt) as client:
+            checked = client.post("/api/validate", json={"sources": {"main.st": LENIENT}}).json()
+            assert checked["ok"] is False
+            assert [(d["severity"], d["code"]) for d in checked["diagnostics"]] == [("error", "W002")]
+            refused = client.post("/api/deploy", json={"sources": {"main.st": LENIENT}})
+            assert refused.status_code == 422 and refused.json()["detail"].startswith(
+                "deploy refused: main.st:25:6: error: assign BOOL to INT"
+            )
+            assert rt.generation == 0
+    finally:
+        rt.close()

@@ -55,6 +55,16 @@ def test_errors_and_a_bad_run_come_back_as_from_an_in_process_compile(worker):
         worker.check({"main.st": BENCH}, "NOPE")
 
 
+def test_warnings_come_back_with_the_program_and_strict_makes_them_errors(worker):
+    lenient = {"main.st": BENCH.replace("q := 100 / divisor;", "q := done;")}  # BOOL into INT: W002
+    [warning] = worker.check(lenient, None)
+    assert (warning.severity, warning.code) == ("warning", "W002")
+    assert worker.build(lenient, None).warnings == [warning]
+    with pytest.raises(CompileError) as err:
+        worker.build(lenient, None, strict=True)
+    assert [(d.severity, d.code) for d in err.value.diagnostics] == [("error", "W002")]
+
+
 def test_each_compile_has_a_fresh_process_that_ends_after_it(worker):
     worker.check({"main.st": BENCH}, None)
     first = worker._proc.pid  # the one started for the next compile

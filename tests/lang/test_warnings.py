@@ -72,3 +72,15 @@ def test_check_strict_turns_warnings_into_errors_on_the_command_line(run_plclab,
     strict = run_plclab("check", "--strict", str(path))
     assert strict.returncode == 1 and strict.stderr.splitlines()[-1] == "1 error"
     assert f"{path}:5:6: error: assign BOOL to INT" in strict.stderr
+
+
+def test_exec_prints_the_warnings_and_strict_refuses_them(run_plclab, tmp_path):
+    path = tmp_path / "lenient.st"
+    path.write_text(program("x := b;", "x : INT; b : BOOL := TRUE;"))
+    lenient = run_plclab("exec", str(path), "--cycles", "1", "--print", "x")
+    assert lenient.returncode == 0 and lenient.stdout == "x = 1\n"
+    first = lenient.stderr.splitlines()[0]
+    assert first.startswith(f"{path}:5:6: warning: assign BOOL to INT") and first.endswith("[W002]")
+    strict = run_plclab("exec", "--strict", str(path), "--cycles", "1", "--print", "x")
+    assert strict.returncode == 1 and strict.stdout == ""
+    assert strict.stderr.startswith(f"{path}:5:6: error: assign BOOL to INT")

@@ -14,17 +14,19 @@ from plc_runtime.server.api.errors import UnknownName
 
 
 class Programs:
-    """The program files as a client names them (relative to the project file) and their latest errors.
+    """The program files as a client names them (relative to the project file) and their latest
+    diagnostics.
 
     The runtime keys sources by the path it read them from; clients see `main.st`, not a temp path.
-    `errors` follows every deploy, from this API or from deploy-on-save, through the runtime's events.
+    `errors` follows every deploy, from this API or from deploy-on-save, through the runtime's events:
+    a refused deploy's errors and warnings, else the running program's warnings (from the start).
     """
 
     def __init__(self, runtime: Runtime) -> None:
         base = runtime.project.path.parent
         self.keys = {file_name(key, base): key for key in runtime.sources()}
         self.names = {key: name for name, key in self.keys.items()}
-        self.errors: list[Diagnostic] = []
+        self.errors: list[Diagnostic] = list(runtime.loaded.app.warnings)
         runtime.subscribe(self._on_event)
 
     def _on_event(self, event: RuntimeEvent) -> None:

@@ -73,9 +73,10 @@ def get_program(runtime: RuntimeDep, programs: ProgramsDep, path: str) -> m.Prog
     "/validate", response_model=m.ValidateOut, responses={**BAD_VALUE, **UNAUTHORIZED}, dependencies=CHANGES
 )
 def validate(runtime: RuntimeDep, programs: ProgramsDep, body: m.SourcesIn) -> m.ValidateOut:
-    """Compile the given texts (other files as running) without deploying."""
+    """Compile the given texts (other files as running) without deploying: the errors and warnings."""
     diagnostics = runtime.validate(programs.to_runtime(body.sources), wait=False)
-    return m.ValidateOut(ok=not diagnostics, diagnostics=programs.diagnostics(diagnostics))
+    ok = not any(d.severity == "error" for d in diagnostics)
+    return m.ValidateOut(ok=ok, diagnostics=programs.diagnostics(diagnostics))
 
 
 @router.post(
@@ -87,18 +88,25 @@ def validate(runtime: RuntimeDep, programs: ProgramsDep, body: m.SourcesIn) -> m
 def deploy(runtime: RuntimeDep, programs: ProgramsDep, body: m.SourcesIn) -> m.DeployOut | JSONResponse:
     """Online change: compile, then swap between two scans keeping every matching variable.
 
-    On compile errors (422) the running program is unchanged and every error is listed."""
+    On compile errors (422) the running program is unchanged and every error is listed; an
+    accepted deploy lists the warnings it compiled with."""
     report = runtime.deploy(
         programs.to_runtime(body.sources), wait=False
     )  # the runtime's lock: one at a time
     if not report.ok:
         diagnostics = programs.diagnostics(report.diagnostics)
+        first = next(d for d in diagnostics if d.severity == "error")
         more = f" (and {len(diagnostics) - 1} more)" if len(diagnostics) > 1 else ""
-        detail = f"deploy refused: {diagnostics[0].text}{more}; the running program is unchanged"
+        detail = f"deploy refused: {first.text}{more}; the running program is unchanged"
         refused = m.DeployRefused(detail=detail, diagnostics=diagnostics)
         return JSONResponse(refused.model_dump(), status_code=422)
     return m.DeployOut(
-        ok=True, generation=report.generation, kept=report.kept, reset=report.reset, warnings=report.warnings
+        ok=True,
+        generation=report.generation,
+        kept=report.kept,
+        reset=report.reset,
+        warnings=report.warnings,
+        diagnostics=programs.diagnostics(report.diagnostics),
     )
 
 
