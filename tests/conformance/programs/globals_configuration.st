@@ -1,0 +1,19 @@
+(* 2.7.1: a CONFIGURATION's and RESOURCE's VAR_GLOBALs with initial values, CONSTANT and RETAIN,
+   reached through VAR_EXTERNAL.
+   expect after 2 scans: a = 10; b = 22; k = 7; r = 5; p.seen = 17 *)
+CONFIGURATION C
+VAR_GLOBAL a : INT := 10; END_VAR
+VAR_GLOBAL CONSTANT k : INT := 7; END_VAR
+VAR_GLOBAL RETAIN r : INT := 3; END_VAR
+RESOURCE R1 ON PLC
+  VAR_GLOBAL b : INT := 20; END_VAR
+  TASK t (INTERVAL := T#10ms, PRIORITY := 1);
+  PROGRAM p WITH t : USER;
+END_RESOURCE
+END_CONFIGURATION
+PROGRAM USER
+VAR_EXTERNAL a, b, r : INT; END_VAR
+VAR_EXTERNAL CONSTANT k : INT; END_VAR
+VAR seen : INT; END_VAR
+seen := a + k; b := b + 1; r := r + 1;
+END_PROGRAM
