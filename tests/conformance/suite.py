@@ -48,9 +48,10 @@ class Case:
 
     @classmethod
     def read(cls, path: Path) -> Case:
-        text = "\n".join(_COMMENT.findall(path.read_text(encoding="utf-8")))
+        comments = _COMMENT.findall(path.read_text(encoding="utf-8"))
+        text = "\n".join(comments)
         case = cls(path)
-        for scans, body in _VALUES.findall(text):
+        for scans, body in (m for c in comments for m in _VALUES.findall(c)):
             case.scans = int(scans or 1)
             for item in body.split(";"):
                 if item.strip():

@@ -1,0 +1,6 @@
+(* CODESYS, IEC 3rd edition: object orientation (EXTENDS, METHOD, INTERFACE) is refused.
+   expect error at 5:30: expected *)
+FUNCTION_BLOCK BASE
+END_FUNCTION_BLOCK
+FUNCTION_BLOCK CHILD EXTENDS BASE
+END_FUNCTION_BLOCK
