@@ -4,6 +4,7 @@ form of docs/st-language.md), each run by `plclab exec` and held to the values w
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -66,3 +67,17 @@ def test_rule(case: Case, results: dict[str, dict]) -> None:
 def test_every_program_states_what_it_expects():
     for case in CASES:
         assert case.values or case.errors or case.fault is not None, case.path.name
+
+
+def test_the_dialect_table_names_a_program_for_each_form_and_each_dialect_program_has_a_row():
+    text = (REPO / "docs" / "st-language.md").read_text(encoding="utf-8")
+    table = text.split("### Dialect forms, side by side", 1)[1].split("\n## ", 1)[0]
+    named = {
+        n
+        for row in table.splitlines()
+        if row.startswith("| ")
+        for n in re.findall(r"`(\w+)`", row.split("|")[-2])
+    }
+    programs = {c.path.stem for c in CASES}
+    assert named and named <= programs, named - programs
+    assert {p for p in programs if p.startswith("dialect_")} <= named
