@@ -402,6 +402,23 @@ def _concat_date_tod(types: list[Type]) -> Resolved | str:
 
 
 _CONVERSION = re.compile(r"(?:(\w+?)_)?TO_(\w+)")
+_BCD_PAIRS = {"BYTE": "USINT", "WORD": "UINT", "DWORD": "UDINT", "LWORD": "ULINT"}
+_FROM_BCD = re.compile(r"(BYTE|WORD|DWORD|LWORD)_BCD_TO_(USINT|UINT|UDINT|ULINT)")
+_TO_BCD = re.compile(r"(USINT|UINT|UDINT|ULINT)_TO_BCD_(BYTE|WORD|DWORD|LWORD)")
+
+
+def _bcd(name: str, src: Type, dst: Type) -> StdFunc:
+    """The 3rd edition's BCD conversions (table 22): WORD_BCD_TO_UINT reads each nibble as a
+    decimal digit, UINT_TO_BCD_WORD writes them; a bad digit or too many digits faults the scan."""
+
+    def emit(c: list[str], t: list[Type], r: Type) -> str:
+        if is_kind(dst, "BIT"):
+            return f"_to_bcd({c[0]}, {dst.bits if isinstance(dst, Elementary) else 64}, {name!r})"
+        return f"_from_bcd({c[0]}, {name!r})"
+
+    return StdFunc(name, ("IN",), lambda types: (dst, [src]), emit)
+
+
 _TRUNC = re.compile(r"(?:\w+_)?TRUNC_(\w+)")
 _CONVERTIBLE = {**ELEMENTARY, "STRING": STRING}
 
@@ -481,6 +498,10 @@ def lookup(name: str) -> StdFunc | None:
     fn = _TABLE.get(name)
     if fn is not None:
         return replace(fn, name=name)
+    for pattern, bit in ((_FROM_BCD, 1), (_TO_BCD, 2)):
+        m = pattern.fullmatch(name)
+        if m and _BCD_PAIRS[m.group(bit)] == m.group(3 - bit):
+            return _bcd(name, ELEMENTARY[m.group(1)], ELEMENTARY[m.group(2)])
     m = _TRUNC.fullmatch(name)
     if m and m.group(1) in ELEMENTARY and is_kind(ELEMENTARY[m.group(1)], "INT"):
         return _trunc_to(ELEMENTARY[m.group(1)])

@@ -143,6 +143,26 @@ def rol(x: int, n: int, bits: int) -> int:
     return ((x << n) | (x >> (bits - n))) & ((1 << bits) - 1)
 
 
+def from_bcd(x: int, name: str) -> int:
+    """The number whose decimal digits are the nibbles of `x` (WORD_BCD_TO_UINT and friends); a
+    nibble above 9 is no BCD digit, an error (a fault of the scan, as the standard says)."""
+    value, scale, rest = 0, 1, x
+    while rest:
+        digit = rest & 0xF
+        if digit > 9:
+            raise ValueError(f"{name}: 16#{x:X} is not BCD (a digit {digit:X})")
+        value, scale, rest = value + digit * scale, scale * 10, rest >> 4
+    return value
+
+
+def to_bcd(x: int, bits: int, name: str) -> int:
+    """`x`'s decimal digits as nibbles (UINT_TO_BCD_WORD and friends); more digits than the bit
+    string holds is an error."""
+    if x >= 10 ** (bits // 4):
+        raise ValueError(f"{name}: {x} has more than {bits // 4} decimal digits")
+    return int(str(x), 16)
+
+
 def real_cell() -> memoryview[float]:
     """A one-element binary32 buffer: storing into it and reading back rounds a REAL exactly
     (IEEE round to nearest even; beyond the range gives inf). A memoryview is the fastest such
@@ -181,5 +201,7 @@ NAMESPACE = {
     "_limit": limit,
     "_mux": mux,
     "_rol": rol,
+    "_from_bcd": from_bcd,
+    "_to_bcd": to_bcd,
     "_real_cell": real_cell,
 }
