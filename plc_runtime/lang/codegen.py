@@ -69,7 +69,7 @@ def _int_types(t: Type) -> bool:
 def scalar_default(t: Type) -> Any:
     """The IEC initial value of a scalar type without an explicit one."""
     if isinstance(t, SubrangeT):
-        return t.low
+        return t.low if t.default is None else t.default
     if isinstance(t, EnumT):
         return t.default if t.default is not None else next(iter(t.values.values()))
     if isinstance(t, StringT):

@@ -83,6 +83,7 @@ class SubrangeT(Type):
     base: Type | None = None  # an integer type (Elementary, or the subrange a subrange narrows)
     low: int = 0
     high: int = 0
+    default: int | None = None  # a TYPE's initial value (`INT (0..100) := 50`); else `low`
 
     def __str__(self) -> str:
         return f"{self.base}({self.low}..{self.high})"

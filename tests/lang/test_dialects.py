@@ -57,4 +57,4 @@ def test_a_variable_named_like_an_enumeration_type_keeps_its_members():
 
 def test_an_initial_value_of_another_derived_type_is_refused_in_one_sentence():
     msgs = errors(program("n := 1;", "n : Lvl;", extra="TYPE Lvl : INT := 5; END_TYPE\n"))
-    assert any("supported for enumerations and structures only" in m for m in msgs), msgs
+    assert any("supported for enumerations, subranges and structures only" in m for m in msgs), msgs

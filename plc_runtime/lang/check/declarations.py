@@ -123,19 +123,22 @@ def _declared_type(ctx: Context, name: str, span: Span) -> Type:
 
 
 def _with_default(ctx: Context, t: Type, decl: ast.TypeDecl) -> Type:
-    """A TYPE's initial value: an enumeration's default, or a structure's field defaults
-    (`STRUCT ... END_STRUCT := (a := 1)`, over the fields' own); other types do not support one."""
-    if not isinstance(t, EnumT | StructT):
+    """A TYPE's initial value: an enumeration's or a subrange's default, or a structure's field
+    defaults (`STRUCT ... END_STRUCT := (a := 1)`, over the fields' own); other types do not
+    support one."""
+    if not isinstance(t, EnumT | StructT | SubrangeT):
         ctx.error(
             "E008",
             decl.span,
-            "an initial value in a TYPE declaration is supported for enumerations and structures "
-            "only (give the variables of this type their own initial values)",
+            "an initial value in a TYPE declaration is supported for enumerations, subranges and "
+            "structures only (give the variables of this type their own initial values)",
         )
         return t
     assert decl.init is not None
     value = init_value(ctx, decl.init, t, decl.span)
-    if isinstance(t, EnumT) and isinstance(value, int):
+    if isinstance(t, SubrangeT) and isinstance(value, int):
+        t = replace(t, default=value)
+    elif isinstance(t, EnumT) and isinstance(value, int):
         t.default = value
     elif isinstance(t, StructT) and isinstance(value, dict):
         if not isinstance(decl.type, ast.StructType):  # `Here : Point := (...)`: Point keeps its own
