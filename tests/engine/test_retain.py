@@ -157,3 +157,30 @@ def test_a_retain_save_that_cannot_replace_its_file_leaves_no_temporary_file(tmp
     target.rmdir()
     retain.save(target, snapshot)
     assert retain.load(target, []) == snapshot and [p.name for p in tmp_path.iterdir()] == ["retain.json"]
+
+
+GLOBALS = """
+CONFIGURATION C
+VAR_GLOBAL RETAIN kept : DINT := 100; END_VAR
+VAR_GLOBAL fresh : DINT := 10; END_VAR
+RESOURCE R ON PLC
+    TASK t (INTERVAL := T#10ms);
+    PROGRAM p WITH t : MAIN;
+END_RESOURCE
+END_CONFIGURATION
+PROGRAM MAIN
+VAR_EXTERNAL kept, fresh : DINT; END_VAR
+kept := kept + 1;
+fresh := fresh + 1;
+END_PROGRAM
+"""
+
+
+def test_a_retain_global_starts_at_its_initial_value_and_keeps_its_value_across_a_restart(project):
+    p = project(GLOBALS, BODY)
+    rt = run(p, 0.1)
+    assert rt.read("kept") == 110 and rt.read("fresh") == 20  # 10 scans from the initial values
+    rt.close()
+    rt = run(p, 0.1)
+    assert rt.read("kept") == 120 and rt.read("fresh") == 20  # the warm restart keeps only RETAIN
+    rt.close()
