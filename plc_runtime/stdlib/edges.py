@@ -1,9 +1,10 @@
 """IEC 61131-3 edge detectors R_TRIG and F_TRIG, with the 3rd edition's ST bodies.
 
 R_TRIG's M holds CLK and starts FALSE, so a CLK already TRUE on the first call is a rising edge
-(as the counters' and TP's R_EDGE inputs). F_TRIG's M holds NOT CLK and starts TRUE (the
-standard's `M : BOOL := 1`, as MatIEC's library declares it), so a CLK that is FALSE from the
-first call on is never reported as a falling edge.
+(as the counters' and TP's R_EDGE inputs). F_TRIG's M holds NOT CLK and starts TRUE, so only a
+change of CLK from TRUE to FALSE is a falling edge: a CLK that is FALSE from the first call on
+is none. (MatIEC's library, and so OpenPLC and Beremiz, starts M FALSE and pulses Q once on
+such a first call.)
 """
 
 from __future__ import annotations
