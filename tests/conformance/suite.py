@@ -10,8 +10,8 @@ its own comments:
     (* xfail: what plclab does not do yet *)
 
 `python -m tests.conformance.suite FILE...` runs each file through `plclab exec` (in this one
-process, one command line after the other) and prints one JSON line per file: its exit code,
-stdout and stderr.
+process, one command line after the other, parsed by the `plclab` parser) and prints one JSON
+line per file: its exit code, stdout and stderr.
 """
 
 from __future__ import annotations
@@ -91,12 +91,14 @@ def cases() -> list[Case]:
 
 
 def run(paths: list[str]) -> None:
-    from plc_runtime.cli import main
+    from plc_runtime.cli import build_parser
 
+    parser = build_parser()  # once: building the command line takes longer than running a program
     for path in paths:
         out, err = io.StringIO(), io.StringIO()
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            rc = main(Case.read(Path(path)).argv())
+            args = parser.parse_args(Case.read(Path(path)).argv())
+            rc = int(args.handler(args))
         print(json.dumps({"path": path, "rc": rc, "stdout": out.getvalue(), "stderr": err.getvalue()}))
 
 
