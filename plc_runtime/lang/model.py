@@ -18,6 +18,9 @@ _LOCATION = re.compile(r"%([IQM])([XBWDL]?)(\*|\d+(?:\.\d+)*)")
 # Bits per location size prefix; "X" is one bit (%I0.0 is %IX0.0); "*" is a size still to be assigned.
 SIZE_BITS = {"X": 1, "B": 8, "W": 16, "D": 32, "L": 64, "*": 0}
 SIZES = tuple(size for size, bits in SIZE_BITS.items() if bits)  # the sizes a complete address has
+# The first names of the runtime's read-only status tags (`_PLC.STATE`, `_TASK.<task>.CYCLES`,
+# `_DEV.<device>.OK`: plc_runtime/engine/access.py), which no top-level variable may take.
+STATUS_ROOTS = ("_PLC", "_TASK", "_DEV")
 
 
 @dataclass(frozen=True)

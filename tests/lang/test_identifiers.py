@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from plc_runtime.engine import Runtime
+from plc_runtime.lang.model import STATUS_ROOTS
 from plc_runtime.project import load_project
 
 from .conftest import errors, instance
@@ -75,3 +76,25 @@ def test_names_python_reads_otherwise_are_forced_and_retained(tmp_path):
     assert rt.read("self") == 51 and rt.read("lambda") == 101
     assert {e.path for e in rt.variables()} >= {name.upper() for name in PYTHONIC}
     rt.close()
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "PROGRAM P\nVAR _plc : INT; END_VAR\nEND_PROGRAM\n",
+        "PROGRAM P\nEND_PROGRAM\nCONFIGURATION C\nVAR_GLOBAL _Task : INT; END_VAR\n"
+        "PROGRAM _dev : P;\nEND_CONFIGURATION\n",
+    ],
+)
+def test_the_status_tags_first_names_are_no_top_level_variable(source):
+    found = errors(source)
+    assert found and all("the runtime's name for its status tags" in m for m in found), found
+
+
+def test_every_status_tag_starts_with_a_reserved_name(tmp_path):
+    (tmp_path / "p.st").write_text("PROGRAM P\nVAR x : INT; END_VAR\nEND_PROGRAM\n")
+    (tmp_path / "p.toml").write_text('name = "t"\nprograms = ["p.st"]\n')
+    rt = Runtime.from_project(load_project(tmp_path / "p.toml"), lockstep=True)
+    status = [e.path for e in rt.variables() if e.section == "STATUS"]
+    rt.close()
+    assert status and all(path.split(".")[0] in STATUS_ROOTS for path in status)

@@ -79,6 +79,7 @@ def _program_instance(
     if any(p.name == prog.name for p in programs) or prog.name in globals_:
         ctx.error("E003", prog.span, f"'{prog.name}' is already declared in this configuration")
         return
+    declarations.top_level_name(ctx, prog.name, prog.name, prog.span)
     if prog.args:
         ctx.error(
             "E005",

@@ -16,7 +16,7 @@ from plc_runtime.lang.check import assignability, constants, expressions
 from plc_runtime.lang.check.context import ERROR, Context
 from plc_runtime.lang.diagnostics import Span
 from plc_runtime.lang.functions import lookup
-from plc_runtime.lang.model import Location, PouInfo, Var
+from plc_runtime.lang.model import STATUS_ROOTS, Location, PouInfo, Var
 from plc_runtime.lang.types import (
     BOOL,
     ELEMENTARY,
@@ -57,6 +57,18 @@ def identifier(ctx: Context, spelling: str, span: Span) -> None:
             span,
             f"'{spelling}' has two underscores in a row, which IEC 61131-3 does not allow in a name "
             f"(e.g. '{re.sub('_+', '_', spelling).strip('_') or 'x'}')",
+        )
+
+
+def top_level_name(ctx: Context, name: str, spelling: str, span: Span) -> None:
+    """Refuse a top-level name (a global, a program's variable, a program instance) that the
+    runtime's status tags start with: `_plc.STATE` would read the PLC's state, not the variable."""
+    if name in STATUS_ROOTS:
+        ctx.error(
+            "E101",
+            span,
+            f"'{spelling}' is the runtime's name for its status tags (_PLC.STATE, _TASK.<task>.CYCLES, "
+            "_DEV.<device>.OK); give the variable another name",
         )
 
 
@@ -302,6 +314,8 @@ def section(ctx: Context, section: ast.VarSection, into: dict[str, Var], pou_kin
         return
     for decl in section.decls:
         identifier(ctx, decl.spelling, decl.span)
+        if pou_kind in ("PROGRAM", "CONFIGURATION"):
+            top_level_name(ctx, decl.name, decl.spelling, decl.span)
         if decl.name in into:
             first = into[decl.name].span
             ctx.error(
