@@ -46,7 +46,7 @@ class Submission:
 
 
 @dataclass(frozen=True)
-class Job:
+class GradeJob:
     submission: Submission
     project: Project  # the exercise's project with the submission's programs
     script: Events
@@ -104,7 +104,7 @@ def run_grade(args: argparse.Namespace) -> int:
     except (EventsError, ProjectError) as err:
         print(err, file=sys.stderr)
         return 2
-    jobs = [Job(s, with_programs(project, s.files), script, args.submissions) for s in submissions]
+    jobs = [GradeJob(s, with_programs(project, s.files), script, args.submissions) for s in submissions]
     graded = run_pool(grade_one, jobs, args.jobs)
     table = results_csv(exercise, graded)
     if args.out is None:
@@ -157,7 +157,7 @@ def with_programs(project: Project, files: tuple[Path, ...]) -> Project:
     return dataclasses.replace(project, programs=tuple(programs))
 
 
-def grade_one(job: Job) -> Graded:
+def grade_one(job: GradeJob) -> Graded:
     """One submission compiled, run and graded; every problem becomes the row's error message."""
     exercise = job.script.exercise
     assert exercise is not None  # run_grade checked it

@@ -39,7 +39,7 @@ from plc_runtime.engine.events import (
 from plc_runtime.engine.runtime import Runtime, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import CompiledProgram, lockstep, realtime
-from plc_runtime.lang.diagnostics import CompileError
+from plc_runtime.lang.diagnostics import CompileError, format_diagnostic
 from plc_runtime.loader import Application, UnknownVariable
 from plc_runtime.project import Project, ProjectError, load_project
 from plc_runtime.sim_events import (
@@ -140,7 +140,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 @dataclass
-class Run:
+class SimRun:
     """One lockstep run: the trajectory (header, one row per I/O-task scan), how it ended, its grades."""
 
     header: list[str]
@@ -152,7 +152,7 @@ class Run:
 
 
 def play(project: Project, script: Events, duration_s: float, overrides: dict, traced: list[str],
-         compiled: CompiledProgram | None = None) -> Run:  # fmt: skip
+         compiled: CompiledProgram | None = None) -> SimRun:  # fmt: skip
     """Run the project's program against its rig for `duration_s` with the script's events, recording
     `traced` (program variables, or the rig's points as rig.NAME) and the exercise's signals.
 
@@ -221,7 +221,7 @@ def play(project: Project, script: Events, duration_s: float, overrides: dict, t
         first = len(header) - len(names)
         columns = {name: [row[first + i] for row in rows] for i, name in enumerate(names)}
         results = evaluate(exercise, [row[0] for row in rows], columns)
-    return Run(header, rows, state, where, final, results)
+    return SimRun(header, rows, state, where, final, results)
 
 
 def _reader(name: str, runtime: Runtime, device: PlantDevice | PanelDevice, where: str) -> Callable[[], Any]:
@@ -326,7 +326,7 @@ def run_sim(args: argparse.Namespace) -> int:
     return 0
 
 
-def grades_json(exercise: Exercise, run: Run) -> dict[str, Any]:
+def grades_json(exercise: Exercise, run: SimRun) -> dict[str, Any]:
     """`plclab sim --json`: the exercise, how the run ended, each criterion with its value and pass."""
     return {
         "exercise": exercise.title,
@@ -534,6 +534,8 @@ def run_runtime(args: argparse.Namespace) -> int:
     if project.watch:
         watcher = FileWatcher(runtime, project.programs)
         closers.append(watcher.close)
+    for diag in runtime.loaded.app.warnings:
+        print(format_diagnostic(diag), file=sys.stderr)
     for warning in runtime.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     runtime.subscribe(_print_event)
@@ -572,11 +574,13 @@ def _print_event(event: RuntimeEvent) -> None:
         report = event.report
         if report.ok:
             print(f"runtime: deployed; kept {len(report.kept)}, reset {report.reset or 'none'}", flush=True)
+            for d in report.diagnostics:
+                print(format_diagnostic(d), file=sys.stderr, flush=True)
             for warning in report.warnings:
                 print(f"warning: {warning}", file=sys.stderr, flush=True)
         else:
             for d in report.diagnostics:
-                print(f"{d.path}:{d.line}:{d.col}: error: {d.message}", file=sys.stderr, flush=True)
+                print(format_diagnostic(d), file=sys.stderr, flush=True)
             print("runtime: deploy refused; the running program is unchanged", file=sys.stderr, flush=True)
     elif isinstance(event, RetainProblems):
         for problem in event.problems:

@@ -70,7 +70,7 @@ def parse_axis(text: str) -> Axis:
 
 
 @dataclass(frozen=True)
-class Job:
+class SweepJob:
     project: Project
     duration_s: float
     values: tuple[tuple[str, float], ...]
@@ -106,7 +106,7 @@ def check(project: Project, axes: list[Axis]) -> tuple[str, ...]:
     return tasks
 
 
-def run_one(job: Job) -> list[object]:
+def run_one(job: SweepJob) -> list[object]:
     """One lockstep run: the summary row (the swept values, then HEADER)."""
     values = dict(job.values)
     project = job.project
@@ -180,7 +180,7 @@ def run_sweep(project: Project, duration_s: float, specs: list[str], jobs: int, 
     if jobs < 1:
         raise SweepError(f"--jobs: needs 1 or more processes, not {jobs}")
     tasks = check(project, axes)
-    grid = [Job(project, duration_s, tuple(zip(names, combo, strict=True)), tasks)
+    grid = [SweepJob(project, duration_s, tuple(zip(names, combo, strict=True)), tasks)
             for combo in itertools.product(*(a.values for a in axes))]  # fmt: skip
     if len(grid) > MAX_RUNS:
         raise SweepError(f"--sweep: {len(grid)} runs, more than {MAX_RUNS}")

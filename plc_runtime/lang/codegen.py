@@ -69,7 +69,7 @@ def _int_types(t: Type) -> bool:
 def scalar_default(t: Type) -> Any:
     """The IEC initial value of a scalar type without an explicit one."""
     if isinstance(t, SubrangeT):
-        return t.low
+        return t.low if t.default is None else t.default
     if isinstance(t, EnumT):
         return t.default if t.default is not None else next(iter(t.values.values()))
     if isinstance(t, StringT):
@@ -151,7 +151,7 @@ class _Generator:
                 self.function(info)
             else:
                 self.pou_class(info)
-            externals = list(self.project.externals(info.name).values())
+            externals = list(self.project.standalone_globals(info.name).values())
             if externals and info.kind == "PROGRAM":
                 self.globals_class(externals_name(info.name), externals)
         for conf in self.project.configurations.values():

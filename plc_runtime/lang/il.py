@@ -186,10 +186,10 @@ def read_body(pou: ast.Pou, text: str, span: Span, path: str, diags: Diagnostics
 
 def read(tokens: list[Token], path: str, diags: Diagnostics) -> list[Line]:
     """The instructions and labels of an IL body's tokens (without the END_ keyword)."""
-    return _Reader(tokens, path, diags).lines()
+    return _IlReader(tokens, path, diags).lines()
 
 
-class _Reader:
+class _IlReader:
     def __init__(self, tokens: list[Token], path: str, diags: Diagnostics) -> None:
         self.toks = tokens
         self.path = path
@@ -368,7 +368,7 @@ def lower(units: list[ast.Unit], library: Mapping[str, type], diags: Diagnostics
         return
     sigs = ladder.signatures(units, library)
     for pou in pous:
-        _Lowering(pou, sigs, diags).run()
+        _IlLowering(pou, sigs, diags).run()
         pou.lowered = True
 
 
@@ -382,7 +382,7 @@ class _Deferred:
     outer: ast.Expr
 
 
-class _Lowering:
+class _IlLowering:
     def __init__(self, pou: IlPou, sigs: Mapping[str, ladder.Signature], diags: Diagnostics) -> None:
         self.pou = pou
         self.sigs = sigs

@@ -7,7 +7,7 @@ RETAIN flag and %I/%Q/%M location; the configuration's tasks and which program r
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from plc_runtime.lang import ast
@@ -18,6 +18,9 @@ _LOCATION = re.compile(r"%([IQM])([XBWDL]?)(\*|\d+(?:\.\d+)*)")
 # Bits per location size prefix; "X" is one bit (%I0.0 is %IX0.0); "*" is a size still to be assigned.
 SIZE_BITS = {"X": 1, "B": 8, "W": 16, "D": 32, "L": 64, "*": 0}
 SIZES = tuple(size for size, bits in SIZE_BITS.items() if bits)  # the sizes a complete address has
+# The first names of the runtime's read-only status tags (`_PLC.STATE`, `_TASK.<task>.CYCLES`,
+# `_DEV.<device>.OK`: plc_runtime/engine/access.py), which no top-level variable may take.
+STATUS_ROOTS = ("_PLC", "_TASK", "_DEV")
 
 
 @dataclass(frozen=True)
@@ -158,4 +161,20 @@ class CheckedProject:
                     found.setdefault(v.name, v)
                 elif isinstance(t, FbT) and t.cls is None:
                     pending.append(t.name)
+        return found
+
+    def standalone_globals(self, pou: str) -> dict[str, Var]:
+        """The globals of a PROGRAM run on its own: its VAR_EXTERNALs, each with the initial value
+        and RETAIN of the configuration's VAR_GLOBAL of that name and type (a configuration running
+        the program first), so the program reads what it reads inside that configuration."""
+        confs = sorted(
+            self.configurations.values(), key=lambda c: all(p.type_name != pou for p in c.programs)
+        )
+        found = self.externals(pou)
+        for name, var in found.items():
+            for conf in confs:
+                glob = conf.globals.get(name)
+                if glob is not None and str(glob.type) == str(var.type):
+                    found[name] = replace(var, init=glob.init, retain=glob.retain)
+                    break
         return found

@@ -92,6 +92,7 @@ def test_two_durations_for_one_action_and_qualifier():
 def test_a_variable_with_a_name_the_chart_makes_for_itself():
     body = BASE.replace("STEP S1: END_STEP", "STEP S1: b(N); END_STEP")
     diags = found(body, DECLS + " b__ACTION : INT; SFC__FIRED1 : BOOL;")
+    diags = [d for d in diags if d[0] != "E101"]  # two underscores in a row: no IEC name either
     assert [(c, line) for c, line, *_ in diags] == [("E131", 3), ("E131", 3)]
     assert "the name the chart of P gives its own action control block" in diags[0][3]
     assert "gives its own transition flag" in diags[1][3]

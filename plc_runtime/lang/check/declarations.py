@@ -7,6 +7,7 @@ VAR ... END_VAR block's variables into a scope, with their locations and folded 
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from typing import Any
 
@@ -15,7 +16,7 @@ from plc_runtime.lang.check import assignability, constants, expressions
 from plc_runtime.lang.check.context import ERROR, Context
 from plc_runtime.lang.diagnostics import Span
 from plc_runtime.lang.functions import lookup
-from plc_runtime.lang.model import Location, PouInfo, Var
+from plc_runtime.lang.model import STATUS_ROOTS, Location, PouInfo, Var
 from plc_runtime.lang.types import (
     BOOL,
     ELEMENTARY,
@@ -42,7 +43,37 @@ _LOCATION_HOLDS = {
 }
 
 
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def identifier(ctx: Context, spelling: str, span: Span) -> None:
+    """Refuse a declared name that is not an IEC 61131-3 identifier (6.1.2: letters, digits and
+    single underscores): the generated Python keeps every such name as it is, and only those."""
+    if not _IDENTIFIER.fullmatch(spelling):
+        ctx.error("E101", span, f"'{spelling}' is not a name: use letters, digits and '_', not a digit first")
+    elif "__" in spelling:
+        ctx.error(
+            "E101",
+            span,
+            f"'{spelling}' has two underscores in a row, which IEC 61131-3 does not allow in a name "
+            f"(e.g. '{re.sub('_+', '_', spelling).strip('_') or 'x'}')",
+        )
+
+
+def top_level_name(ctx: Context, name: str, spelling: str, span: Span) -> None:
+    """Refuse a top-level name (a global, a program's variable, a program instance) that the
+    runtime's status tags start with: `_plc.STATE` would read the PLC's state, not the variable."""
+    if name in STATUS_ROOTS:
+        ctx.error(
+            "E101",
+            span,
+            f"'{spelling}' is the runtime's name for its status tags (_PLC.STATE, _TASK.<task>.CYCLES, "
+            "_DEV.<device>.OK); give the variable another name",
+        )
+
+
 def declare_type(ctx: Context, decl: ast.TypeDecl) -> None:
+    identifier(ctx, decl.name, decl.span)
     if decl.name in ctx.type_decls or decl.name in ELEMENTARY:
         ctx.error("E003", decl.span, f"type '{decl.name}' is already declared")
         return
@@ -50,6 +81,7 @@ def declare_type(ctx: Context, decl: ast.TypeDecl) -> None:
 
 
 def declare_pou(ctx: Context, pou: ast.Pou) -> None:
+    identifier(ctx, pou.name, pou.span)
     if pou.name in ctx.pou_decls:
         first = ctx.pou_decls[pou.name].span
         ctx.error("E003", pou.span, f"'{pou.name}' is already declared (at {first.path}:{first.line})")
@@ -103,19 +135,22 @@ def _declared_type(ctx: Context, name: str, span: Span) -> Type:
 
 
 def _with_default(ctx: Context, t: Type, decl: ast.TypeDecl) -> Type:
-    """A TYPE's initial value: an enumeration's default, or a structure's field defaults
-    (`STRUCT ... END_STRUCT := (a := 1)`, over the fields' own); other types do not support one."""
-    if not isinstance(t, EnumT | StructT):
+    """A TYPE's initial value: an enumeration's or a subrange's default, or a structure's field
+    defaults (`STRUCT ... END_STRUCT := (a := 1)`, over the fields' own); other types do not
+    support one."""
+    if not isinstance(t, EnumT | StructT | SubrangeT):
         ctx.error(
             "E008",
             decl.span,
-            "an initial value in a TYPE declaration is supported for enumerations and structures "
-            "only (give the variables of this type their own initial values)",
+            "an initial value in a TYPE declaration is supported for enumerations, subranges and "
+            "structures only (give the variables of this type their own initial values)",
         )
         return t
     assert decl.init is not None
     value = init_value(ctx, decl.init, t, decl.span)
-    if isinstance(t, EnumT) and isinstance(value, int):
+    if isinstance(t, SubrangeT) and isinstance(value, int):
+        t = replace(t, default=value)
+    elif isinstance(t, EnumT) and isinstance(value, int):
         t.default = value
     elif isinstance(t, StructT) and isinstance(value, dict):
         if not isinstance(decl.type, ast.StructType):  # `Here : Point := (...)`: Point keeps its own
@@ -192,6 +227,7 @@ def _enum_type(ctx: Context, spec: ast.EnumType, name: str | None) -> Type:
         if expr is not None:
             v = constants.integer(ctx, expr, "enumeration value")
             nxt = v if v is not None else nxt
+        identifier(ctx, value_name, spec.span)
         if value_name in values:
             ctx.error("E003", spec.span, f"enumeration value '{value_name}' appears twice")
         values[value_name] = nxt
@@ -206,6 +242,7 @@ def _struct_type(ctx: Context, spec: ast.StructType, name: str | None) -> Type:
     fields: dict[str, Type] = {}
     struct = StructT(name or "STRUCT", fields)
     for decl in spec.fields:
+        identifier(ctx, decl.spelling, decl.span)
         if decl.name in fields:
             ctx.error("E003", decl.span, f"field '{decl.spelling}' is declared twice")
             continue
@@ -276,6 +313,9 @@ def section(ctx: Context, section: ast.VarSection, into: dict[str, Var], pou_kin
         )
         return
     for decl in section.decls:
+        identifier(ctx, decl.spelling, decl.span)
+        if pou_kind in ("PROGRAM", "CONFIGURATION"):
+            top_level_name(ctx, decl.name, decl.spelling, decl.span)
         if decl.name in into:
             first = into[decl.name].span
             ctx.error(

@@ -51,7 +51,7 @@ class Texts:
 
 def read_chart(pou_node: Node, body: Node, pou: ast.Pou, texts: Texts) -> ast.Sfc:
     """The SFC body `body` of `pou_node` as a chart; every problem goes to `texts.diags` (E121)."""
-    return _Chart(pou_node, body, pou, texts).sfc()
+    return _ChartReader(pou_node, body, pou, texts).sfc()
 
 
 def _position(node: Node) -> Box | None:
@@ -67,7 +67,7 @@ def _inputs(node: Node) -> list[Node]:
     return [c for point in node.all("connectionPointIn") for c in point.all("connection")]
 
 
-class _Chart:
+class _ChartReader:
     def __init__(self, pou_node: Node, body: Node, pou: ast.Pou, texts: Texts) -> None:
         self.pou_node = pou_node
         self.body = body

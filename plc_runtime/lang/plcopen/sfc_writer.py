@@ -39,7 +39,7 @@ class _Out:
 
 
 @dataclass
-class _Chart:
+class _ChartWriter:
     ids: int = 0
     body: ET.Element = field(default_factory=lambda: ET.Element(f"{{{NS}}}SFC"))
     keys: dict[str, str] = field(default_factory=dict)  # "step NAME", "transition K", ... -> localId
@@ -112,8 +112,8 @@ def write_chart(pou: ET.Element, sfc: ast.Sfc) -> None:
 def draw_chart(sfc: ast.Sfc) -> tuple[ET.Element, dict[str, str]]:
     """The `<SFC>` body, and the localId of each element by the keys of `Sfc.layout`."""
     inline = _inline(sfc)
-    chart = _Chart()
-    _Layout(sfc, chart, {a.name: a for a in sfc.actions if a.name in inline}).draw()
+    chart = _ChartWriter()
+    _ChartLayout(sfc, chart, {a.name: a for a in sfc.actions if a.name in inline}).draw()
     return chart.body, chart.keys
 
 
@@ -134,8 +134,8 @@ def _inline(sfc: ast.Sfc) -> set[str]:
     return found & {a.name for a in sfc.actions}
 
 
-class _Layout:
-    def __init__(self, sfc: ast.Sfc, chart: _Chart, inline: dict[str, ast.Action]) -> None:
+class _ChartLayout:
+    def __init__(self, sfc: ast.Sfc, chart: _ChartWriter, inline: dict[str, ast.Action]) -> None:
         self.sfc = sfc
         self.chart = chart
         self.inline = inline
