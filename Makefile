@@ -12,7 +12,7 @@ PROJECT ?= ladder_programs/silva2013.toml
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,design,browser,opcua]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,design,browser,opcua,mqtt]'
 	touch $(STAMP)
 
 demo: $(STAMP)

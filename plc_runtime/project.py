@@ -108,6 +108,35 @@ OPCUA_ANONYMOUS = ("off", "read")
 
 
 @dataclass(frozen=True)
+class Mqtt:
+    """[mqtt]: the MQTT publisher (docs/mqtt.md); off while `host` is None."""
+
+    host: str | None = None
+    port: int = 1883  # 8883 is the usual port with tls
+    mode: str = "sparkplug"  # "sparkplug" (Sparkplug B 3.0) or "json" (a topic per tag)
+    group_id: str = "plclab"
+    edge_node: str | None = None  # None: the project's name
+    client_id: str | None = None  # None: "plclab-<edge_node>"
+    username: str | None = None
+    password: str | None = None  # better password_file: the file stays out of the project
+    password_file: Path | None = None
+    tls: bool = False
+    ca_file: Path | None = None  # None with tls: the system's trusted CAs
+    verify: bool = True  # check the broker's certificate and host name
+    publish_ms: float = 100.0  # at most one data message per this period
+    deadband: Mapping[str, float] = field(default_factory=dict)  # tag -> change that is published
+
+    @property
+    def on(self) -> bool:
+        return self.host is not None
+
+
+MQTT_MODES = ("sparkplug", "json")
+# A Sparkplug id (group, edge node) or client id: no MQTT wildcard, no level separator, not empty.
+_MQTT_ID = re.compile(r"[^/+#\s]+")
+
+
+@dataclass(frozen=True)
 class Sim:
     """The lockstep rig of `plclab sim`: which device it replaces and what the trajectory shows."""
 
@@ -136,6 +165,7 @@ class Project:
     watch: bool = True
     sim: Sim = Sim()
     opcua: OpcUa = OpcUa()
+    mqtt: Mqtt = Mqtt()
     state_dir: Path | None = None  # None: `<project stem>.state` beside the project file
 
     @property
@@ -253,7 +283,7 @@ class _ProjectReader:
             data,
             "",
             ("name", "programs", "run", "task", "tasks", "io_task", "retain", "safe_outputs", "devices",
-             "tags", "api", "watch", "sim", "state_dir", "opcua"),
+             "tags", "api", "watch", "sim", "state_dir", "opcua", "mqtt"),
         )  # fmt: skip
         programs = self.get(top, "programs", "", list)
         if not programs or not all(isinstance(p, str) for p in programs):
@@ -296,6 +326,7 @@ class _ProjectReader:
             watch=self.get(top, "watch", "", bool, Project.watch),
             sim=self.sim(top.get("sim", {}), names),
             opcua=self.opcua(top.get("opcua", {})),
+            mqtt=self.mqtt(top.get("mqtt", {})),
             state_dir=self.base / state if (state := self.get(top, "state_dir", "", str)) else None,
         )
         return project
@@ -376,6 +407,65 @@ class _ProjectReader:
             anonymous=anonymous == "read",
             security=tuple(security),
             publish_ms=publish,
+        )
+
+    def mqtt(self, data: Any) -> Mqtt:
+        """[mqtt]: host (turns it on), port, mode, Sparkplug ids, credentials, tls, publish_ms, deadband."""
+        keys = ("host", "port", "mode", "group_id", "edge_node", "client_id", "username", "password",
+                "password_file", "tls", "ca_file", "verify", "publish_ms", "deadband")  # fmt: skip
+        data = self.table(data, "mqtt", keys)
+        host = self.get(data, "host", "mqtt", str)
+        if host is not None and not _HOST.fullmatch(host):
+            raise self.fail("mqtt.host", f'expected a host name or address, e.g. "127.0.0.1", got {host!r}')
+        port = self.get(data, "port", "mqtt", int, Mqtt.port)
+        if not 1 <= port <= 65535:
+            raise self.fail("mqtt.port", f"a TCP port is 1..65535, got {port}")
+        mode = self.get(data, "mode", "mqtt", str, Mqtt.mode)
+        if mode not in MQTT_MODES:
+            raise self.fail("mqtt.mode", f'is "sparkplug" or "json", got {mode!r}')
+        ids = {}
+        for key in ("group_id", "edge_node", "client_id"):
+            value = self.get(data, key, "mqtt", str)
+            if value is not None and not _MQTT_ID.fullmatch(value):
+                raise self.fail(f"mqtt.{key}", f"is a name without /, +, # or spaces, got {value!r}")
+            ids[key] = value
+        username = self.get(data, "username", "mqtt", str)
+        password = self.get(data, "password", "mqtt", str)
+        password_file = self.get(data, "password_file", "mqtt", str)
+        if password is not None and password_file is not None:
+            raise self.fail("mqtt.password", "give password or password_file, not both")
+        if (password is not None or password_file is not None) and not username:
+            raise self.fail("mqtt.username", "a password needs the user name it belongs to")
+        if password == "":
+            raise self.fail("mqtt.password", "is empty; leave it out or give the broker's password")
+        ca_file = self.get(data, "ca_file", "mqtt", str)
+        tls = self.get(data, "tls", "mqtt", bool, ca_file is not None)
+        if ca_file is not None and not tls:
+            raise self.fail("mqtt.ca_file", "is used only with tls = true")
+        publish = self.get(data, "publish_ms", "mqtt", (int, float), Mqtt.publish_ms)
+        if not 10 <= publish <= 60000:
+            raise self.fail("mqtt.publish_ms", f"is a period from 10 to 60000 ms, got {publish}")
+        deadband = self.get(data, "deadband", "mqtt", dict, {})
+        for tag, band in deadband.items():
+            if isinstance(band, bool) or not isinstance(band, int | float) or band < 0:
+                raise self.fail(
+                    f"mqtt.deadband.{tag}", f"is a change of 0 or more in the tag's units, got {band!r}"
+                )
+        return Mqtt(
+            host=host,
+            port=port,
+            mode=mode,
+            group_id=ids["group_id"] or Mqtt.group_id,
+            edge_node=ids["edge_node"],
+            client_id=ids["client_id"],
+            username=username,
+            password=password,
+            password_file=self.base / password_file if password_file else None,
+            tls=tls,
+            ca_file=self.base / ca_file if ca_file else None,
+            verify=self.get(data, "verify", "mqtt", bool, Mqtt.verify),
+            publish_ms=publish,
+            deadband={tag.upper(): float(band) for tag, band in deadband.items()},
         )
 
     def api(self, data: Any) -> Endpoint:

@@ -19,7 +19,11 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("plc_runtime", "plant_sim", "hmi_web", "modbus_server", "design")
 OPTIONAL_PACKAGES = {"design": "design"}  # package -> the extra it may use at module level
 # optional modules of a core package -> the extra they may use at module level (started only when on)
-OPTIONAL_MODULES = {"plc_runtime/server/opcua_process.py": "opcua"}
+OPTIONAL_MODULES = {
+    "plc_runtime/server/opcua_process.py": "opcua",
+    "plc_runtime/server/mqtt_process.py": "mqtt",
+    "plc_runtime/server/sparkplug_b_pb2.py": "mqtt",
+}
 
 
 def _names(requirements: list[str]) -> set[str]:

@@ -15,7 +15,7 @@ import sys
 import threading
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from plant_sim.cli import parse_sets
 from plant_sim.config import ConfigError
@@ -62,6 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rt.add_argument("--stopped", action="store_true", help="start in STOP instead of RUN")
     rt.add_argument("--opcua", type=int, metavar="PORT",
                     help="serve the tags over OPC UA on PORT ([opcua] port; the opcua extra)")  # fmt: skip
+    rt.add_argument("--mqtt", metavar="HOST:PORT",
+                    help="publish the tags to the MQTT broker at HOST:PORT ([mqtt] host, port; the mqtt "
+                    "extra)")  # fmt: skip
     rt.set_defaults(handler=run_runtime)
 
     sim = subparsers.add_parser(
@@ -347,6 +350,11 @@ def run_runtime(args: argparse.Namespace) -> int:
             if not 0 <= args.opcua <= 65535:
                 raise ProjectError(f"--opcua {args.opcua}: a TCP port is 0..65535")
             project = dataclasses.replace(project, opcua=dataclasses.replace(project.opcua, port=args.opcua))
+        if args.mqtt is not None:
+            host, port = _broker_spec(args.mqtt)
+            project = dataclasses.replace(
+                project, mqtt=dataclasses.replace(project.mqtt, host=host, port=port)
+            )
         if args.host:
             project = project.with_host(args.host)
         runtime = realtime(project, DeployStore(project.state, project.path.parent))
@@ -363,7 +371,7 @@ def run_runtime(args: argparse.Namespace) -> int:
     # closed before the runtime; the tag server after it, since every scan publishes to it until the
     # scan thread has stopped
     closers: list[Closer] = []
-    publishers: list[Closer] = []  # the tag server and the OPC UA server
+    publishers: list[Closer] = []  # the tag server, the OPC UA server and the MQTT publisher
 
     def shut_down() -> None:
         for close in reversed(closers):
@@ -377,6 +385,8 @@ def run_runtime(args: argparse.Namespace) -> int:
         closers.append(start_api(runtime, project))
         if project.opcua.port is not None:
             publishers.append(start_opcua(runtime, project))
+        if project.mqtt.on:
+            publishers.append(start_mqtt(runtime, project))
     except OSError as exc:
         print(f"plclab runtime: {exc}", file=sys.stderr)
         shut_down()
@@ -410,6 +420,13 @@ def _device_spec(spec: str) -> tuple[str, str, int]:
     if not sep or not colon or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
         raise ProjectError(f"--device {spec}: write NAME=HOST:PORT, e.g. --device plant=127.0.0.1:5020")
     return name, host, int(port)
+
+
+def _broker_spec(spec: str) -> tuple[str, int]:
+    host, colon, port = spec.rpartition(":")
+    if not colon or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise ProjectError(f"--mqtt {spec}: write HOST:PORT, e.g. --mqtt 127.0.0.1:1883")
+    return host, int(port)
 
 
 def _print_event(event: RuntimeEvent) -> None:
@@ -469,6 +486,45 @@ def start_opcua(runtime: Runtime, project: Project) -> Closer:
     host, port = server.start(config.host, config.port or 0)
     runtime.attach(server)
     print(f"runtime: OPC UA server on opc.tcp://{host}:{port}/plclab/", flush=True)
+    return server.stop
+
+
+def start_mqtt(runtime: Runtime, project: Project) -> Closer:
+    """The MQTT publisher (docs/mqtt.md): Sparkplug B or JSON to the broker of [mqtt], writes as the
+    tag server's. It connects in the background, so a broker that is down delays nothing here.
+    OSError when it cannot start (the extra missing, an unreadable password file)."""
+    from plc_runtime.server import mqtt_tags
+    from plc_runtime.server.tagmap import TagSettings
+
+    if not mqtt_tags.available():
+        raise OSError("the MQTT publisher needs the mqtt extra: pip install 'plclab[mqtt]'")
+    config = project.mqtt
+    password = config.password
+    if config.password_file is not None:
+        try:
+            password = config.password_file.read_text(encoding="utf-8").strip()
+        except (OSError, UnicodeDecodeError) as exc:
+            why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not UTF-8 text"
+            raise OSError(
+                f"{project.path}: mqtt.password_file: cannot read {config.password_file} ({why})"
+            ) from None
+        if config.password_file.stat().st_mode & 0o077:
+            print(f"warning: {project.path}: mqtt.password_file: {config.password_file} can be read by other "
+                  "users; chmod 600 it", file=sys.stderr)  # fmt: skip
+    edge_node = mqtt_tags.topic_name(config.edge_node or project.name)
+    process = mqtt_tags.MqttProcessConfig(
+        host=cast(str, config.host), port=config.port, mode=config.mode, group_id=config.group_id,
+        edge_node=edge_node, client_id=config.client_id or f"plclab-{edge_node}", username=config.username,
+        tls=config.tls, ca_file=str(config.ca_file) if config.ca_file else None, verify=config.verify,
+        publish_s=config.publish_ms / 1000, deadband=dict(config.deadband),
+        settings=TagSettings.of(project.tags), segment=-1,
+    )  # fmt: skip
+    server = mqtt_tags.MqttPublisher(process.settings, process, password)
+    host, port = server.start()
+    runtime.attach(server)
+    where = (f"Sparkplug B as spBv1.0/{config.group_id}/+/{edge_node}" if config.mode == "sparkplug"
+             else f"JSON under plclab/{edge_node}/")  # fmt: skip
+    print(f"runtime: MQTT publisher to {host}:{port}, {where}", flush=True)
     return server.stop
 
 

@@ -1,0 +1,81 @@
+"""A real mosquitto broker for the MQTT tests: a free loopback port, a config file in the test's folder,
+no anonymous clients and a password file made with mosquitto_passwd, as a plant's broker would be."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+MOSQUITTO = shutil.which("mosquitto") or "/usr/sbin/mosquitto"
+USER, PASSWORD = "plc", "bench-secret-1"
+
+needs_mosquitto = pytest.mark.skipif(
+    not (
+        os.access(MOSQUITTO, os.X_OK) and all(shutil.which(p) for p in ("mosquitto_passwd", "mosquitto_sub"))
+    ),
+    reason="needs Debian's mosquitto and mosquitto-clients (tools/system-packages.sh installs them)",
+)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Broker:
+    """`start()` runs mosquitto on `port` (the same port again after `stop()`, as a broker restarts)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder, self.port = folder, free_port()
+        self.passwords = folder / "passwd"
+        subprocess.run(["mosquitto_passwd", "-b", "-c", str(self.passwords), USER, PASSWORD], check=True)
+        self.passwords.chmod(0o600)
+        self.config = folder / "mosquitto.conf"
+        self.config.write_text(
+            f"listener {self.port} 127.0.0.1\nallow_anonymous false\npassword_file {self.passwords}\n"
+            f"persistence false\nlog_dest stderr\nlog_type error\nlog_type warning\n"
+            # as root it would drop to the user mosquitto, who cannot read the test's files
+            + ("user root\n" if os.geteuid() == 0 else ""),
+            encoding="utf-8",
+        )
+        self.proc: subprocess.Popen | None = None
+
+    def start(self) -> Broker:
+        self.proc = subprocess.Popen([MOSQUITTO, "-c", str(self.config)], stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                return self
+            except OSError:
+                assert self.proc.poll() is None, self.proc.stderr.read() if self.proc.stderr else ""
+                time.sleep(0.05)
+        raise AssertionError("mosquitto did not listen")
+
+    def stop(self) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.terminate()
+            self.proc.wait(timeout=10)
+        self.proc = None
+
+    def sub(self, topic: str, count: int, *extra: str) -> subprocess.Popen:
+        """mosquitto_sub as a process of its own: `count` messages of `topic`, one `topic payload` a line."""
+        return subprocess.Popen(
+            ["mosquitto_sub", "-h", "127.0.0.1", "-p", str(self.port), "-u", USER, "-P", PASSWORD,
+             "-t", topic, "-C", str(count), "-v", "-W", "30", *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+
+    def pub(self, topic: str, message: str) -> None:
+        subprocess.run(
+            ["mosquitto_pub", "-h", "127.0.0.1", "-p", str(self.port), "-u", USER, "-P", PASSWORD,
+             "-t", topic, "-m", message, "-q", "1"],
+            check=True, timeout=10,
+        )  # fmt: skip
