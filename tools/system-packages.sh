@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The system programs the tests run that pip cannot install, as Debian packages. `make test` calls this
-# before pytest: it installs what is missing when this user may (root, or passwordless sudo) and says so in
+# The system programs the tests run that pip cannot install, as Debian packages (chromium, PostgreSQL, the
+# MQTT tests' broker and clients, and protoc, which checks the committed Sparkplug B module against its
+# .proto). `make test` calls this before pytest: it installs what is missing when this user may (root, or passwordless sudo) and says so in
 # one line; otherwise it stops with the one command to run.
 set -euo pipefail
 
@@ -9,6 +10,9 @@ set -euo pipefail
 needs=(
     "/usr/bin/chromium chromium"
     "/usr/lib/postgresql/*/bin/initdb postgresql"
+    "/usr/sbin/mosquitto mosquitto"
+    "/usr/bin/mosquitto_sub mosquitto-clients"
+    "/usr/bin/protoc protobuf-compiler"
 )
 
 missing=()
