@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The system programs the tests run that pip cannot install, as Debian packages (chromium, PostgreSQL, the
 # MQTT tests' broker and clients, and protoc, which checks the committed Sparkplug B module against its
-# .proto). `make test` calls this before pytest: it installs what is missing when this user may (root, or passwordless sudo) and says so in
-# one line; otherwise it stops with the one command to run.
+# .proto). `make test` calls this before pytest: it installs what is missing when this user may (root,
+# or passwordless sudo) and says so in one line; otherwise it stops with the one command to run.
 set -euo pipefail
 
 # "program the tests run  Debian package that brings it", one a line; the program may be a pattern
