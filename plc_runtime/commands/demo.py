@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import secrets
+import shutil
 import signal
 import socket
 import subprocess
@@ -20,8 +22,8 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
-from plc_runtime.project import ProjectError, load_project
-from plc_runtime.statedir import API_TOKEN
+from plc_runtime.project import Project, ProjectError, load_project
+from plc_runtime.statedir import API_TOKEN, FILE_MODE, open_state, write_private
 
 HOST = "127.0.0.1"
 PLANT_PORT = 5020
@@ -89,6 +91,44 @@ def services(project: str = DEFAULT_PROJECT) -> tuple[Service, ...]:
             s = replace(s, argv=(*s.argv, "--api-token-file", str(token)))
         chosen.append(s)
     return tuple(chosen)
+
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def broker(project: Project) -> list[str] | None:
+    """The mosquitto command line of the broker the project's [mqtt] names on this host, or None.
+
+    As a plant's broker: no anonymous clients, the project's user with its password_file's
+    password (made here, random, at the first start: there is no default password), on loopback.
+    Its files are in `<state>/mosquitto/`. ProjectError when that cannot be done."""
+    mqtt = project.mqtt
+    if not mqtt.on or mqtt.host not in LOOPBACK:
+        return None
+    where = f"{project.path}: mqtt"
+    if not mqtt.username or mqtt.password_file is None:
+        raise ProjectError(f"{where}: the demo's broker needs username and password_file")
+    program = shutil.which("mosquitto") or (
+        "/usr/sbin/mosquitto" if os.access("/usr/sbin/mosquitto", os.X_OK) else None
+    )
+    if program is None or shutil.which("mosquitto_passwd") is None:
+        raise ProjectError(f"{where}: the demo's broker is mosquitto: sudo apt-get install mosquitto")
+    if not mqtt.password_file.exists():
+        open_state(mqtt.password_file.parent)
+        write_private(mqtt.password_file, secrets.token_urlsafe(18).encode() + b"\n")
+    folder = open_state(project.state / "mosquitto")
+    passwords = folder / "passwd"
+    password = mqtt.password_file.read_text(encoding="utf-8").strip()
+    write_private(passwords, f"{mqtt.username}:{password}\n".encode())
+    subprocess.run(["mosquitto_passwd", "-U", str(passwords)], check=True, capture_output=True)  # hashed
+    config = folder / "mosquitto.conf"
+    lines = [f"listener {mqtt.port} {mqtt.host}", "allow_anonymous false", f"password_file {passwords}",
+             "persistence false", "log_dest stderr", "log_type error", "log_type warning"]  # fmt: skip
+    if os.geteuid() == 0:
+        lines.append("user root")  # else it drops to the user mosquitto, who cannot read the files
+    write_private(config, ("\n".join(lines) + "\n").encode())
+    passwords.chmod(FILE_MODE)
+    return [program, "-c", str(config)]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -211,9 +251,21 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
     except ProjectError as err:
         print(f"plclab demo: {err}")
         return 2
-    for service in chosen:  # else wait_for_port would take whatever listens there for the service
-        if port_answers(service.port):
-            print(f"plclab demo: port {service.port} is already in use; stop what listens there first")
+    project = load_project(args.project)
+    try:
+        mosquitto = broker(project)
+    except (ProjectError, OSError) as err:
+        print(f"plclab demo: {err}")
+        return 2
+    ports = [s.port for s in chosen] + ([project.mqtt.port] if mosquitto else [])
+    for port in ports:  # else wait_for_port would take whatever listens there for the service
+        if port_answers(port):
+            print(f"plclab demo: port {port} is already in use; stop what listens there first")
+            return 1
+    if mosquitto is not None:  # first: the runtime's publisher finds it at its first try
+        procs["broker"] = proc = subprocess.Popen(mosquitto, stdin=subprocess.DEVNULL, process_group=0)
+        if not wait_for_port(project.mqtt.port, 30.0, proc):
+            print(f"plclab demo: the MQTT broker did not start (command: {' '.join(mosquitto)})")
             return 1
     for service in chosen:
         argv = [sys.executable, "-m", "plc_runtime.cli", service.command, *service.argv]
@@ -224,6 +276,10 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
             print(f"plclab demo: {service.name} did not start (command: {' '.join(argv[2:])})")
             return 1
     print("\nplclab demo is running:")
+    if mosquitto is not None:
+        mqtt = project.mqtt
+        print(f"  {'broker':8s} MQTT broker (mosquitto) at {mqtt.host}:{mqtt.port}; user {mqtt.username}, "
+              f"password in {mqtt.password_file} (docs/mqtt.md)")  # fmt: skip
     for service in chosen:
         print(f"  {service.name:8s} {service.look}")
     print("Press Ctrl-C to stop.\n", flush=True)

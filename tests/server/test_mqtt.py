@@ -316,3 +316,37 @@ def test_the_mqtt_table_is_checked_key_by_key(tmp_path):
             load_project(path)
     path.write_text('programs = ["main.st"]\n', encoding="utf-8")
     assert not load_project(path).mqtt.on  # off by default
+
+
+def test_the_demos_broker_has_a_password_of_its_own_and_no_anonymous_clients(tmp_path):
+    from plc_runtime.commands.demo import broker as demo_broker
+    from tests.server.mqtt_broker import free_port
+
+    port = free_port()
+    text = (REPO / "ladder_programs" / "silva2013_mqtt.toml").read_text(encoding="utf-8")
+    (tmp_path / "p.toml").write_text(text.replace("port = 1883", f"port = {port}"), encoding="utf-8")
+    project = load_project(tmp_path / "p.toml")
+    argv = demo_broker(project)
+    secret = tmp_path / "silva2013_mqtt.state" / "mqtt.password"
+    assert argv is not None and (secret.stat().st_mode & 0o777) == 0o600
+    password = secret.read_text().strip()
+    assert len(password) >= 20 and demo_broker(project) == argv  # kept: made once
+    proc = subprocess.Popen(argv, stderr=subprocess.DEVNULL)
+    try:
+
+        def sub(*auth: str) -> subprocess.CompletedProcess:
+            return subprocess.run(
+                ["mosquitto_sub", "-p", str(port), "-t", "x", "-W", "1", "-C", "1", *auth],
+                capture_output=True, text=True, timeout=20,
+            )  # fmt: skip
+
+        deadline = time.monotonic() + 10
+        while "not authorised" not in (anonymous := sub()).stderr and time.monotonic() < deadline:
+            time.sleep(0.1)  # not listening yet
+        assert "not authorised" in anonymous.stderr
+        assert "not authorised" in sub("-u", "plclab", "-P", "wrong").stderr
+        accepted = sub("-u", "plclab", "-P", password)
+        assert "not authorised" not in accepted.stderr and "Timed out" in accepted.stderr
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
