@@ -1,4 +1,5 @@
 # plant + runtime + hmi, one image, wired by service name; ports published on 127.0.0.1 only.
+# `docker compose --profile mqtt up` adds an MQTT broker (mosquitto, docs/mqtt.md) on 127.0.0.1:1883.
 # The runtime's state directory (its API token) is a volume the HMI reads the token from; the
 # runtime's host name is the one the HMI calls it by, so its API answers to that Host header.
 services:
@@ -51,5 +52,16 @@ services:
     ports:
       - "127.0.0.1:8080:8080"
 
+  mosquitto:
+    profiles: [mqtt]
+    image: eclipse-mosquitto:2
+    entrypoint: ["sh", "/plclab/compose-entrypoint.sh"]
+    volumes:
+      - ./tools/mosquitto:/plclab:ro
+      - mqtt-secret:/run/plclab/mqtt
+    ports:
+      - "127.0.0.1:1883:1883"
+
 volumes:
   runtime-state:
+  mqtt-secret:

@@ -20,8 +20,13 @@ def load_compose() -> dict:
     return yaml.safe_load((REPO / "docker-compose.yml").read_text())
 
 
+def bench_services() -> dict:
+    """The services `docker compose up` starts: those under no profile."""
+    return {name: svc for name, svc in load_compose()["services"].items() if "profiles" not in svc}
+
+
 def test_three_services_from_one_dockerfile():
-    services = load_compose()["services"]
+    services = bench_services()
     assert set(services) == {"plant", "runtime", "hmi"}
     assert {svc["build"] for svc in services.values()} == {"."}
     assert (REPO / "Dockerfile").read_text().count("FROM ") == 1
@@ -44,14 +49,25 @@ def test_services_wired_by_service_name():
 def test_each_service_command_parses():
     """Each service's compose command line is accepted by `plclab` as written."""
     parser = build_parser()
-    for name, svc in load_compose()["services"].items():
+    for name, svc in bench_services().items():
         command = [str(arg) for arg in svc["command"]]
         assert command[0] == name
         assert parser.parse_args(command).handler is not None
 
 
 def test_demo_and_compose_start_the_same_services():
-    assert [s.name for s in SERVICES] == list(load_compose()["services"])
+    assert [s.name for s in SERVICES] == list(bench_services())
+
+
+def test_the_mqtt_profiles_broker_takes_no_anonymous_clients_and_has_no_default_password():
+    """`--profile mqtt` adds mosquitto; its entrypoint makes the one user's password at the first start."""
+    broker = load_compose()["services"]["mosquitto"]
+    assert broker["profiles"] == ["mqtt"] and broker["ports"] == ["127.0.0.1:1883:1883"]
+    mounted = {v.split(":")[1]: v.split(":")[0] for v in broker["volumes"]}
+    script = REPO / mounted["/plclab"].removeprefix("./") / PurePosixPath(broker["entrypoint"][-1]).name
+    text = script.read_text(encoding="utf-8")
+    assert "allow_anonymous false" in text and "password_file" in text and "/dev/urandom" in text
+    assert mounted["/run/plclab/mqtt"] in load_compose()["volumes"]
 
 
 def after(command: list, flag: str) -> str:
