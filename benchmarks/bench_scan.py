@@ -18,6 +18,12 @@ the same run, "p99/bare" (the runtime's p99 lateness over the bare thread's) wit
     .venv/bin/python benchmarks/bench_scan.py                          # 20 s per case, every interval
     .venv/bin/python benchmarks/bench_scan.py --intervals 2 --seconds 600   # the 10-minute target
     .venv/bin/python benchmarks/bench_scan.py --intervals 2 --profile        # per-step time, idle
+    .venv/bin/python benchmarks/bench_scan.py --intervals 2 --load idle --mqtt 10   # then with MQTT
+
+With --mqtt the second case of each interval is idle with the MQTT publisher attached (docs/mqtt.md):
+Sparkplug B every MS (`--mqtt MS`, 100 by default; 10 is the shortest) to a mosquitto the bench
+starts on a free loopback port, read by a subscriber in this process; its "req/s" column counts
+the DDATA messages received per second.
 """
 
 from __future__ import annotations
@@ -28,8 +34,12 @@ import dataclasses
 import multiprocessing as mp
 import os
 import re
+import secrets
+import shutil
+import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -80,6 +90,71 @@ def start_plant() -> tuple[subprocess.Popen, int]:
     return proc, int(match.group(1))
 
 
+@dataclasses.dataclass
+class Broker:
+    """A mosquitto on a free loopback port with one user, and a subscriber counting DDATA messages."""
+
+    proc: subprocess.Popen
+    port: int
+    password: str
+    folder: tempfile.TemporaryDirectory
+    publish_ms: float
+    client: object = None
+    received: int = 0
+
+    def count(self, *_: object) -> None:
+        self.received += 1
+
+    @classmethod
+    def start(cls, publish_ms: float) -> Broker:
+        program = shutil.which("mosquitto") or "/usr/sbin/mosquitto"
+        folder = tempfile.TemporaryDirectory(prefix="bench-mqtt-")
+        base, password = Path(folder.name), secrets.token_urlsafe(12)
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        (base / "passwd").write_text(f"bench:{password}\n")
+        subprocess.run(["mosquitto_passwd", "-U", str(base / "passwd")], check=True)
+        (base / "m.conf").write_text(
+            f"listener {port} 127.0.0.1\nallow_anonymous false\npassword_file {base / 'passwd'}\n"
+            + ("user root\n" if os.geteuid() == 0 else "")
+        )
+        proc = subprocess.Popen([program, "-c", str(base / "m.conf")], stderr=subprocess.DEVNULL)
+        broker = cls(proc, port, password, folder, publish_ms)
+        import paho.mqtt.client as mqtt
+
+        client = mqtt.Client(mqtt.CallbackAPIVersion.VERSION2)
+        client.username_pw_set("bench", password)
+        client.on_connect = lambda c, *_: c.subscribe("spBv1.0/bench/DDATA/#")
+        client.on_message = broker.count
+        for _ in range(50):
+            with contextlib.suppress(OSError):
+                client.connect("127.0.0.1", port)
+                break
+            time.sleep(0.1)
+        client.loop_start()
+        broker.client = client
+        return broker
+
+    def attach(self, runtime: Runtime, settings: TagSettings):
+        from plc_runtime.server.mqtt_tags import MqttProcessConfig, MqttPublisher
+
+        config = MqttProcessConfig(
+            "127.0.0.1", self.port, "sparkplug", "bench", "scan", "bench-scan", "bench", False, None, True,
+            self.publish_ms / 1000, {}, settings, -1,
+        )  # fmt: skip
+        publisher = MqttPublisher(settings, config, self.password)
+        publisher.start()
+        runtime.attach(publisher)
+        return publisher
+
+    def stop(self) -> None:
+        self.client.loop_stop()  # type: ignore[attr-defined]  # a paho Client (imported with --mqtt only)
+        self.proc.terminate()
+        self.proc.wait(10)
+        self.folder.cleanup()
+
+
 def poll(port: int, address: int, count: int, stop, done) -> None:
     """A client process: read `count` holding registers from `address` until `stop` is set."""
     if hasattr(os, "setpriority"):
@@ -121,7 +196,14 @@ def _project(plant_port: int, interval_ms: float):
     )
 
 
-def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, registers: int) -> dict:
+def run_case(
+    plant_port: int,
+    interval_ms: float,
+    seconds: float,
+    clients: int,
+    registers: int,
+    broker: Broker | None = None,
+) -> dict:
     project = _project(plant_port, interval_ms)
     runtime = realtime(project)
     runtime.open()
@@ -129,6 +211,7 @@ def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, 
     server = TagServer(settings, publish_s=project.tags.publish_ms / 1000)
     _, tag_port = server.start("127.0.0.1", 0)
     runtime.attach(server)
+    publisher = broker.attach(runtime, settings) if broker is not None else None
     runtime.start()
     ctx = mp.get_context("spawn")
     stop = ctx.Event()
@@ -143,13 +226,19 @@ def run_case(plant_port: int, interval_ms: float, seconds: float, clients: int, 
                 proc.start()
                 workers.append((proc, done))
             time.sleep(1.0)  # the clients connect and reach full speed
-        return _measure(runtime, seconds, clients, workers, stop)
+        received = broker.received if broker is not None else 0
+        result = _measure(runtime, seconds, clients, workers, stop)
+        if broker is not None:
+            result["rate"] = (broker.received - received) / seconds
+        return result
     finally:
         stop.set()
         for proc, _ in workers:
             proc.join(10)
         runtime.close()
         server.stop()
+        if publisher is not None:
+            publisher.stop()
 
 
 STEPS = ("device inputs", "copy in", "writes", "program", "copy out", "device outputs",
@@ -292,6 +381,8 @@ def main() -> None:
     parser.add_argument("--registers", type=int, default=100, help="holding registers per request (100)")
     parser.add_argument("--load", choices=("both", "idle", "loaded"), default="both")
     parser.add_argument("--profile", action="store_true", help="per-step time of the scan (first interval)")
+    parser.add_argument("--mqtt", type=float, nargs="?", const=100.0, metavar="MS",
+                        help="idle, then idle with the MQTT publisher publishing every MS (100)")  # fmt: skip
     args = parser.parse_args()
     plant, plant_port = start_plant()
     if args.profile:
@@ -309,6 +400,9 @@ def main() -> None:
             print(f"{step:>16}  {len(v):7}  {p50:7.1f}  {p99:7.1f}  {v.mean():7.1f}")
         return
     loads = {"both": (0, args.clients), "idle": (0,), "loaded": (args.clients,)}[args.load]
+    broker = Broker.start(args.mqtt) if args.mqtt else None
+    if broker is not None:
+        loads = (0, -1)  # -1: idle with the MQTT publisher
     print(f"seed program {PROJECT.relative_to(REPO)} against plclab plant over Modbus TCP, "
           f"{args.seconds:g} s per case; times in µs")  # fmt: skip
     header = (
@@ -336,8 +430,9 @@ def main() -> None:
                      cell(floor["steal"])]  # fmt: skip
             print("  ".join(f"{c:>9}" for c in cells), flush=True)
             for clients in loads:
-                r = run_case(plant_port, ms, args.seconds, clients, args.registers)
-                load = f"{clients}x{args.registers}" if clients else "idle"
+                mqtt = broker if clients < 0 else None
+                r = run_case(plant_port, ms, args.seconds, max(clients, 0), args.registers, mqtt)
+                load = "mqtt" if mqtt else f"{clients}x{args.registers}" if clients else "idle"
                 cells = [f"{ms:g} ms", load, r["scans"], r["overruns"], *(f"{v:.0f}" for v in r["late"]),
                          *(f"{v:.0f}" for v in r["exec"]), f"{r['rate']:.0f}",
                          cell(r["steal"]), f"{r['late'][1] / max(floor['late'][1], 1):.2f}",
@@ -352,6 +447,8 @@ def main() -> None:
     finally:
         plant.terminate()
         plant.wait(10)
+        if broker is not None:
+            broker.stop()
 
 
 if __name__ == "__main__":
