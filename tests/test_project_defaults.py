@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 
 from plc_runtime.cli import main
-from plc_runtime.project import FieldDevice, Project, Retain, Sim
+from plc_runtime.project import FieldDevice, Mqtt, Project, Retain, Sim
 from tests.conftest import REPO
 
 
@@ -46,6 +46,16 @@ def test_the_keys_table_states_the_dataclass_defaults():
         "`[api] max_body_kb`": [api.max_body_kb],
         "`[api] max_connections`, `idle_timeout_s`": [api.max_connections, api.idle_timeout_s],
         "`[sim] rig`, `device`, `setpoint`, `plant`": [Sim.rig, "the first device", "none", "{}"],
+        "`[mqtt] host`, `port`": ["off" if Mqtt.host is None else Mqtt.host, Mqtt.port],
+        "`[mqtt] mode`": [f'"{Mqtt.mode}"'],
+        "`[mqtt] group_id`, `edge_node`, `client_id`": [
+            Mqtt.group_id,
+            "the project's name",
+            "plclab-<edge_node>",
+        ],
+        "`[mqtt] username`, `password`, `password_file`": ["none"] * 3,
+        "`[mqtt] tls`, `ca_file`, `verify`": [Mqtt.tls, "none", Mqtt.verify],
+        "`[mqtt] publish_ms`": [Mqtt.publish_ms],
     }
     table = documented()
     for key, values in expected.items():
