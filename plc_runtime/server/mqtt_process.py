@@ -312,8 +312,8 @@ class Edge:
             last = self.last.get(tag.name)
             if value == last or value is None:
                 continue
-            band = self.config.deadband.get(tag.name, 0.0)
-            if band and last is not None and abs(cast(float, value) - cast(float, last)) <= band:
+            band = 0.0 if isinstance(value, bool) else self.config.deadband.get(tag.name, 0.0)
+            if band and isinstance(last, int | float) and abs(value - last) <= band:
                 continue
             self.last[tag.name] = value
             changed.append((alias, tag, value))
