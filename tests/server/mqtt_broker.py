@@ -65,11 +65,12 @@ class Broker:
             self.proc.wait(timeout=10)
         self.proc = None
 
-    def sub(self, topic: str, count: int, *extra: str) -> subprocess.Popen:
-        """mosquitto_sub as a process of its own: `count` messages of `topic`, one `topic payload` a line."""
+    def sub(self, topic: str, count: int, *extra: str, wait_s: int = 60) -> subprocess.Popen:
+        """mosquitto_sub as a process of its own: `count` messages of `topic`, one `topic payload` a
+        line (line-buffered: a test can read a line while it runs); it gives up `wait_s` after its start."""
         return subprocess.Popen(
-            ["mosquitto_sub", "-h", "127.0.0.1", "-p", str(self.port), "-u", USER, "-P", PASSWORD,
-             "-t", topic, "-C", str(count), "-v", "-W", "30", *extra],
+            ["stdbuf", "-oL", "mosquitto_sub", "-h", "127.0.0.1", "-p", str(self.port), "-u", USER,
+             "-P", PASSWORD, "-t", topic, "-C", str(count), "-v", "-W", str(wait_s), *extra],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
 

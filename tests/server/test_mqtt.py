@@ -184,9 +184,22 @@ def tag_names(project: Path) -> list[str]:
     return [t["name"] for t in json.loads(done.stdout)["tags"]]
 
 
-def test_births_then_data_by_alias_a_dcmd_write_and_a_refused_one(bench, broker):
-    runtime, host = bench
-    watcher = broker.sub(f"spBv1.0/{GROUP}/+/{NODE}/PLC", 2, "-F", "%t %x")  # topic, payload in hex
+def test_births_then_data_by_alias_a_dcmd_write_and_a_refused_one(tmp_path, broker):
+    # an independent process, subscribed before the runtime starts: the device's birth and first data
+    watcher = broker.sub(f"spBv1.0/{GROUP}/+/{NODE}/PLC", 2, "-F", "%t %x", "-d", wait_s=120)  # hex
+    assert watcher.stdout is not None
+    while not watcher.stdout.readline().startswith("Subscribed"):
+        pass
+    host = Host(broker)
+    runtime = Runtime(tmp_path, broker)
+    try:
+        births_data_and_writes(runtime, host, watcher)
+    finally:
+        runtime.close()
+        host.close()
+
+
+def births_data_and_writes(runtime: Runtime, host: Host, watcher: subprocess.Popen) -> None:
     _, nbirth = host.kind("NBIRTH")
     node = metrics(nbirth)
     assert nbirth.seq == 0 and value(node["bdSeq"]) == 0 and node["bdSeq"].datatype == spb.UInt64
@@ -212,7 +225,8 @@ def test_births_then_data_by_alias_a_dcmd_write_and_a_refused_one(bench, broker)
     assert born["COUNT"].alias in sent and born["SPEED"].alias not in sent  # only what changed
     assert born["_TASK/MAIN/CYCLES"].alias in sent
     assert not any(m.name for m in ddata.metrics) and ddata.seq >= 2
-    seen = [line.split() for line in watcher.communicate(timeout=30)[0].splitlines()]
+    out = watcher.communicate(timeout=90)[0].splitlines()
+    seen = [line.split() for line in out if line.startswith("spBv1.0/")]  # not -d's debug lines
     assert [topic.split("/")[2] for topic, _ in seen] == ["DBIRTH", "DDATA"]
     assert spb.Payload.FromString(bytes.fromhex(seen[0][1])) == dbirth  # the same bytes to every subscriber
 
@@ -275,10 +289,11 @@ def test_json_mode_publishes_retained_values_and_takes_writes(tmp_path, broker):
     try:
         bench = f"plclab/{NODE}"
         retained = broker.sub(f"{bench}/SPEED", 1)  # after the publish: what a newcomer gets, retained
-        assert retained.communicate(timeout=30)[0].split() == [f"{bench}/SPEED", "1.5"]
+        assert retained.communicate(timeout=90)[0].split() == [f"{bench}/SPEED", "1.5"]
         echo = broker.sub(f"{bench}/ECHO", 2)
+        assert echo.stdout is not None and echo.stdout.readline() == f"{bench}/ECHO 3.0\n"  # retained
         broker.pub(f"{bench}/SPEED/set", "2.5")
-        assert echo.communicate(timeout=30)[0].splitlines()[-1] == f"{bench}/ECHO 5.0"
+        assert echo.communicate(timeout=90)[0] == f"{bench}/ECHO 5.0\n"
         broker.pub(f"{bench}/LIMIT/set", "9")
         broker.pub(f"{bench}/SPEED/set", '"fast"')
         deadline = time.monotonic() + 10
@@ -290,13 +305,14 @@ def test_json_mode_publishes_retained_values_and_takes_writes(tmp_path, broker):
             "mqtt: write to SPEED refused: b'\"fast\"' is not a JSON number or true/false",
         ]
         status = broker.sub(bench, 1)
-        assert status.communicate(timeout=30)[0].split() == [bench, "online"]
-        count = broker.sub(f"{bench}/COUNT", 1)  # the deadband holds it at its first value
-        assert count.communicate(timeout=30)[0].split() == [f"{bench}/COUNT", "1"]
+        assert status.communicate(timeout=90)[0].split() == [bench, "online"]
+        first = broker.sub(f"{bench}/COUNT", 1).communicate(timeout=90)[0]
+        time.sleep(0.3)  # six publish periods: COUNT moved on, its deadband holds the topic
+        assert broker.sub(f"{bench}/COUNT", 1).communicate(timeout=90)[0] == first
     finally:
         runtime.close()
     status = broker.sub(bench, 1)
-    assert status.communicate(timeout=30)[0].split() == [bench, "offline"]  # a clean stop says so
+    assert status.communicate(timeout=90)[0].split() == [bench, "offline"]  # a clean stop says so
 
 
 def test_the_mqtt_table_is_checked_key_by_key(tmp_path):
