@@ -511,6 +511,10 @@ def start_mqtt(runtime: Runtime, project: Project) -> Closer:
         if config.password_file.stat().st_mode & 0o077:
             print(f"warning: {project.path}: mqtt.password_file: {config.password_file} can be read by other "
                   "users; chmod 600 it", file=sys.stderr)  # fmt: skip
+    known = {entry.path.upper() for entry in runtime.variables()}
+    for tag in config.deadband:
+        if tag not in known:
+            print(f"warning: {project.path}: mqtt.deadband: {tag!r} is no tag", file=sys.stderr)
     edge_node = mqtt_tags.topic_name(config.edge_node or project.name)
     process = mqtt_tags.MqttProcessConfig(
         host=cast(str, config.host), port=config.port, mode=config.mode, group_id=config.group_id,

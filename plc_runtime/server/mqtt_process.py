@@ -204,6 +204,10 @@ class Edge:
         self.will()
         self.events.put(("disconnected", str(reason)))
 
+    def on_connect_fail(self, client: mqtt.Client, userdata: object) -> None:
+        """No TCP connection (the broker down, a wrong host): one line per try, tries 1 to 30 s apart."""
+        self.refused(logging.WARNING, ("reach", ""), f"mqtt: cannot reach {self.where}; trying again")
+
     def on_message(self, client: mqtt.Client, userdata: object, message: mqtt.MQTTMessage) -> None:
         self.events.put(("message", message.topic, message.payload))
 
@@ -440,11 +444,8 @@ def serve(config: MqttProcessConfig, tags: SharedTags) -> None:
         closed.wait()
         return
     edge = Edge(config, tags, client)
-    client.on_connect, client.on_disconnect, client.on_message = (
-        edge.on_connect,
-        edge.on_disconnect,
-        edge.on_message,
-    )
+    client.on_connect, client.on_connect_fail = edge.on_connect, edge.on_connect_fail
+    client.on_disconnect, client.on_message = edge.on_disconnect, edge.on_message
     edge.will()
     client.connect_async(config.host, config.port, KEEPALIVE_S)
     client.loop_start()
