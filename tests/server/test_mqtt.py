@@ -366,3 +366,27 @@ def test_the_demos_broker_has_a_password_of_its_own_and_no_anonymous_clients(tmp
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+
+
+def test_a_bad_broker_address_or_an_unreadable_password_file_is_one_sentence(tmp_path, broker):
+    (tmp_path / "main.st").write_text(PROGRAM, encoding="utf-8")
+    project = tmp_path / "bench.toml"
+    project.write_text(PROJECT.format(port=broker.port, user=USER, extra=""), encoding="utf-8")
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-m", "plc_runtime.cli", "runtime", "--project", str(project), *args],
+            cwd=REPO, capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+
+    done = run("--mqtt", "broker")
+    assert (done.returncode, done.stderr) == (
+        2,
+        "--mqtt broker: write HOST:PORT, e.g. --mqtt 127.0.0.1:1883\n",
+    )
+    done = run("--mqtt", f"127.0.0.1:{broker.port}")  # mqtt.secret is not there
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    assert (
+        f"plclab runtime: {project}: mqtt.password_file: cannot read {tmp_path / 'mqtt.secret'}"
+        in done.stderr
+    )
