@@ -32,7 +32,7 @@ def free_port() -> int:
 class Broker:
     """`start()` runs mosquitto on `port` (the same port again after `stop()`, as a broker restarts)."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, tls: bool = False) -> None:
         self.folder, self.port = folder, free_port()
         self.passwords = folder / "passwd"
         subprocess.run(["mosquitto_passwd", "-b", "-c", str(self.passwords), USER, PASSWORD], check=True)
@@ -42,10 +42,26 @@ class Broker:
             f"listener {self.port} 127.0.0.1\nallow_anonymous false\npassword_file {self.passwords}\n"
             f"persistence false\nlog_dest stderr\nlog_type error\nlog_type warning\n"
             # as root it would drop to the user mosquitto, who cannot read the test's files
-            + ("user root\n" if os.geteuid() == 0 else ""),
+            + ("user root\n" if os.geteuid() == 0 else "")
+            + (self.certificates() if tls else ""),
             encoding="utf-8",
         )
         self.proc: subprocess.Popen | None = None
+
+    def certificates(self) -> str:
+        """A CA of the test's own (ca.pem) and the broker's certificate for 127.0.0.1 signed by it."""
+        ssl = ["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2"]
+        f = self.folder
+        subprocess.run([*ssl, "-keyout", f / "ca.key", "-out", f / "ca.pem", "-subj", "/CN=test CA"],
+                       check=True, capture_output=True)  # fmt: skip
+        subprocess.run(["openssl", "req", "-newkey", "rsa:2048", "-nodes", "-keyout", f / "broker.key",
+                        "-out", f / "broker.csr", "-subj", "/CN=127.0.0.1"],
+                       check=True, capture_output=True)  # fmt: skip
+        (f / "san.ext").write_text("subjectAltName = IP:127.0.0.1\n")
+        subprocess.run(["openssl", "x509", "-req", "-in", f / "broker.csr", "-CA", f / "ca.pem", "-CAkey",
+                        f / "ca.key", "-CAcreateserial", "-out", f / "broker.pem", "-days", "2", "-extfile",
+                        f / "san.ext"], check=True, capture_output=True)  # fmt: skip
+        return f"cafile {f / 'ca.pem'}\ncertfile {f / 'broker.pem'}\nkeyfile {f / 'broker.key'}\n"
 
     def start(self) -> Broker:
         self.proc = subprocess.Popen([MOSQUITTO, "-c", str(self.config)], stderr=subprocess.PIPE, text=True)

@@ -105,11 +105,13 @@ class Runtime:
 class Host:
     """A Sparkplug host application of our own: a paho client decoding every payload of the group."""
 
-    def __init__(self, broker: Broker, topic: str = f"spBv1.0/{GROUP}/#") -> None:
+    def __init__(self, broker: Broker, topic: str = f"spBv1.0/{GROUP}/#", ca: Path | None = None) -> None:
         self.messages: list[tuple[str, object]] = []
         self.lock = threading.Condition()
         self.client = mqtt.Client(mqtt.CallbackAPIVersion.VERSION2, client_id=f"host-{os.getpid()}")
         self.client.username_pw_set(USER, PASSWORD)
+        if ca is not None:
+            self.client.tls_set(ca_certs=str(ca))
         self.client.on_message = self._message
         self.client.on_connect = lambda c, *_: c.subscribe(topic, qos=1)
         self.client.connect("127.0.0.1", broker.port)
@@ -390,3 +392,16 @@ def test_a_bad_broker_address_or_an_unreadable_password_file_is_one_sentence(tmp
         f"plclab runtime: {project}: mqtt.password_file: cannot read {tmp_path / 'mqtt.secret'}"
         in done.stderr
     )
+
+
+def test_tls_to_a_broker_whose_certificate_the_projects_ca_file_signed(tmp_path):
+    broker = Broker(tmp_path, tls=True).start()
+    host = Host(broker, ca=tmp_path / "ca.pem")
+    runtime = Runtime(tmp_path, broker, 'tls = true\nca_file = "ca.pem"')
+    try:
+        _, dbirth = host.kind("DBIRTH")
+        assert "SPEED" in metrics(dbirth)
+    finally:
+        runtime.close()
+        host.close()
+        broker.stop()
