@@ -56,3 +56,25 @@ def test_signed_values_travel_in_twos_complement_and_come_back():
     assert metric_value(wide, spb.Int16) == -7
     with pytest.raises(ValueError, match="a BOOL tag takes boolean_value"):
         metric_value(spb.Payload.Metric(int_value=1), spb.Boolean)
+
+
+def test_seq_and_bdseq_wrap_from_255_to_0():
+    pytest.importorskip("paho.mqtt")
+    from plc_runtime.server.mqtt_process import Edge
+    from plc_runtime.server.mqtt_tags import MqttProcessConfig
+    from plc_runtime.server.tagmap import TagSettings
+
+    class Client:  # records the Will; a unit test of the counters needs no broker
+        def will_set(self, topic: str, payload: bytes, qos: int, retain: bool) -> None:
+            self.will = (topic, spb.Payload.FromString(payload), qos, retain)
+
+    config = MqttProcessConfig("b", 1883, "sparkplug", "g", "e", "c", None, False, None, True, 0.1, {},
+                               TagSettings(), -1)  # fmt: skip
+    edge = Edge(config, None, Client(), seq=254, bdseq=254)  # type: ignore[arg-type]
+    assert [edge.next_seq() for _ in range(3)] == [254, 255, 0]
+    edge.on_disconnect(edge.client, None, None, "gone", None)
+    edge.on_disconnect(edge.client, None, None, "gone", None)
+    topic, death, qos, retain = edge.client.will  # type: ignore[attr-defined]
+    assert (topic, qos, retain) == ("spBv1.0/g/NDEATH/e", 1, False)
+    assert [(m.name, m.datatype, m.long_value) for m in death.metrics] == [("bdSeq", spb.UInt64, 0)]
+    assert not death.HasField("seq")
