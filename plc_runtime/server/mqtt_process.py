@@ -152,7 +152,8 @@ class Edge:
     client: mqtt.Client
     events: queue.SimpleQueue = field(default_factory=queue.SimpleQueue)
     refused: RateLimitedLog = field(default_factory=lambda: RateLimitedLog(LOG))
-    bdseq: int = 0  # the Will's, of the connection under way
+    bdseq: int = 0  # the Will's, of the connection under way (paho's thread keeps it)
+    session: int = 0  # the bdSeq of the connection the births were made for (the main thread's)
     seq: int = 0
     online: bool = False
     birth_due: bool = False
@@ -239,7 +240,7 @@ class Edge:
     def handle(self, event: tuple) -> None:
         kind = event[0]
         if kind == "connected":
-            self.online, self.birth_due = True, True
+            self.online, self.birth_due, self.session = True, True, event[1]
             LOG.warning("mqtt: connected to %s (%s)", self.where,
                         f"bdSeq {event[1]}" if self.sparkplug else self.bench)  # fmt: skip
         elif kind == "disconnected":
@@ -275,7 +276,7 @@ class Edge:
         self.seq = 0
         node = spb.Payload(timestamp=now, seq=self.next_seq())
         metric = node.metrics.add(name="bdSeq", datatype=T.UInt64, timestamp=now)
-        metric.long_value = self.bdseq
+        metric.long_value = self.session
         metric = node.metrics.add(
             name=REBIRTH, alias=NODE_ALIASES[REBIRTH], datatype=T.Boolean, timestamp=now
         )
@@ -432,11 +433,13 @@ def serve(config: MqttProcessConfig, tags: SharedTags) -> None:
         for message in messages():
             incoming.put(message)
         closed.set()
+        incoming.put(("closed", None))  # the runtime went before it sent the password
 
     threading.Thread(target=read_messages, name="mqtt-map", daemon=True).start()
     say("ready")
     kind, password = cast(tuple, incoming.get())  # the first message: the password (or None)
-    assert kind == "password"
+    if kind != "password":
+        return
     try:
         client = make_client(config, password)
     except (OSError, ValueError) as exc:  # an unreadable CA file, a TLS setting the library refuses
@@ -470,7 +473,7 @@ def goodbye(edge: Edge) -> None:
         if edge.sparkplug:
             death = spb.Payload()
             metric = death.metrics.add(name="bdSeq", datatype=T.UInt64, timestamp=timestamp_ms())
-            metric.long_value = edge.bdseq
+            metric.long_value = edge.session
             info = client.publish(edge.topic("NDEATH"), death.SerializeToString(), qos=1)
         else:
             info = client.publish(edge.bench, "offline", qos=1, retain=True)

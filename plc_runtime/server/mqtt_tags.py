@@ -10,6 +10,7 @@ come with the `mqtt` extra.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import re
 from collections.abc import Mapping
@@ -38,7 +39,7 @@ class MqttProcessConfig:
     publish_s: float  # at most one data message per this period
     deadband: Mapping[str, float]  # tag name -> the change that is published (else any change)
     settings: TagSettings
-    segment: int  # file descriptor of the shared memory, inherited
+    segment: int  # file descriptor of the shared memory, inherited (given by MqttPublisher.start)
     device: str = DEVICE
 
 
@@ -63,7 +64,7 @@ class MqttPublisher(TagServer):
             "plc_runtime.server.mqtt_process",
             "MQTT publisher",
             area_sizes(),
-            lambda fd: MqttProcessConfig(**{**self.config.__dict__, "segment": fd}),
+            lambda fd: dataclasses.replace(self.config, segment=fd),
         )
         if answer != "ready":
             helper.close(STOP_TIMEOUT_S)

@@ -274,6 +274,11 @@ def test_a_killed_runtime_leaves_its_will_ndeath_and_a_broker_restart_a_new_bdse
         host.close()
         broker.start()
         host = Host(broker)
+        host.wait(lambda topic, _: topic.split("/")[2] in ("NBIRTH", "DDATA"))  # connected again
+        with host.lock:
+            missed = not any("NBIRTH" in topic for topic, _ in host.messages)
+        if missed:  # born before this host subscribed: ask for the births again, as a host does
+            host.command("NCMD", [{"name": "Node Control/Rebirth", "boolean_value": True}])
         _, nbirth = host.kind("NBIRTH")
         assert value(metrics(nbirth)["bdSeq"]) == 1 and nbirth.seq == 0
         host.kind("DBIRTH")
