@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import httpx
 import pytest
 
 from plc_runtime.project import ProjectError, load_project
@@ -79,7 +80,10 @@ class Runtime:
         self.err: list[str] = []
         assert self.proc.stdout is not None and self.proc.stderr is not None
         threading.Thread(target=lambda: self.err.extend(self.proc.stderr), daemon=True).start()  # type: ignore[arg-type]
+        self.api = ""
         for line in self.proc.stdout:
+            if found := re.search(r"engineering API on (http://\S+)/api", line):
+                self.api = found.group(1)
             if "MQTT publisher to" in line:
                 break
         else:
@@ -254,15 +258,24 @@ def metrics_by_alias(host: Host, alias: int) -> object:
         return [m for t, p in host.messages if "DDATA" in t for m in p.metrics if m.alias == alias][-1]  # type: ignore[attr-defined]
 
 
-def test_ncmd_rebirth_births_again_with_the_same_bdseq(bench):
-    _, host = bench
+def test_ncmd_rebirth_and_a_deploy_birth_again_with_the_same_bdseq(bench, tmp_path):
+    runtime, host = bench
     host.kind("DBIRTH")
     count = len(host.messages)
     host.command("NCMD", [{"name": "Node Control/Rebirth", "datatype": spb.Boolean, "boolean_value": True}])
     at, nbirth = host.kind("NBIRTH", count)
     assert nbirth.seq == 0 and value(metrics(nbirth)["bdSeq"]) == 0  # the same session: the same Will
+    at, dbirth = host.kind("DBIRTH", at)
+    assert dbirth.seq == 1 and "COUNT" in metrics(dbirth) and "ADDED" not in metrics(dbirth)
+    changed = PROGRAM.replace("  echo : REAL;", "  echo : REAL;\n  added : INT := 42;")
+    token = (tmp_path / "bench.state" / "api.token").read_text().strip()
+    done = httpx.post(f"{runtime.api}/api/deploy", json={"sources": {"main.st": changed}},
+                      headers={"Authorization": f"Bearer {token}"}, timeout=60)  # fmt: skip
+    assert done.status_code == 200, done.text
+    at, nbirth = host.kind("NBIRTH", at)
+    assert value(metrics(nbirth)["bdSeq"]) == 0
     _, dbirth = host.kind("DBIRTH", at)
-    assert dbirth.seq == 1 and "COUNT" in metrics(dbirth)
+    assert value(metrics(dbirth)["ADDED"]) == 42 and metrics(dbirth)["ADDED"].datatype == spb.Int16
 
 
 def test_a_killed_runtime_leaves_its_will_ndeath_and_a_broker_restart_a_new_bdseq(tmp_path, broker):
