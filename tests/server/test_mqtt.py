@@ -140,7 +140,7 @@ class Host:
                     if test(topic, payload):
                         return i, payload
                 left = deadline - time.monotonic()
-                assert left > 0, f"not seen; got {[t for t, _ in self.messages[after:]]}"
+                assert left > 0, f"not seen; the last got: {[t for t, _ in self.messages[after:]][-5:]}"
                 self.lock.wait(left)
 
     def kind(self, kind: str, after: int = 0) -> tuple[int, object]:
