@@ -10,6 +10,7 @@ import signal
 import stat
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -168,7 +169,10 @@ def test_a_deploy_that_changes_the_map_rebuilds_the_nodes(classroom):
     auth = {"Authorization": f"Bearer {classroom.token}"}
     done = httpx.post(f"{classroom.api}/api/deploy", json={"sources": {"main.st": changed}}, headers=auth)
     assert done.status_code == 200, done.text
-    read = classroom.client("read", "ns=2;s=ADDED", "ns=2;s=SPEED")
+    deadline = time.monotonic() + 15.0  # the server rebuilds its nodes after the deploy's answer
+    while (read := classroom.client("read", "ns=2;s=ADDED", "ns=2;s=SPEED"))[0][1] != "Int16":
+        assert time.monotonic() < deadline, read
+        time.sleep(0.2)
     assert read == [[42, "Int16"], [2.25, "Float"]]  # the new variable; the kept one keeps its value
 
 
