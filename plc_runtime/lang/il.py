@@ -123,11 +123,11 @@ def parse(source: str, path: str, diags: Diagnostics) -> ast.Unit:
 
 
 def starts_il(toks: list[Token], k: int) -> bool:
-    """Whether a POU body starting at `toks[k]` is IL: MatIEC's rule, a first word that is not a
-    keyword of ST and not a variable being assigned or a block being called (`x :=`, `fb(...);`,
-    `a.b`, `a[1]`, or a mistake such as `x = 1`) starts IL: an operator and its operand (`LD x`,
+    """Whether a POU body starting at `toks[k]` is IL: an IL operator and its operand (`LD x`,
     `LD -1`), one alone (`RET`), a label (`start:`), or a function's formal call with no `;` after
-    it (`LIMIT(MN := 0, IN := x, MX := 9)`). A chart (`INITIAL_STEP`, `STEP`, ...) is not IL."""
+    it (`LIMIT(MN := 0, IN := x, MX := 9)`). Anything else is ST, so that a mistake in ST (`x = 1`,
+    `x S= b;`, `foo bar;`, CODESYS's `EXTENDS`) is reported as ST; a chart (`INITIAL_STEP`,
+    `STEP`, ...) is not IL."""
     first, second = toks[k], toks[min(k + 1, len(toks) - 1)]
     if first.kind != "IDENT" or first.value in _SFC_WORDS:
         return False
@@ -139,7 +139,9 @@ def starts_il(toks: list[Token], k: int) -> bool:
                 after = toks[min(j + 1, len(toks) - 1)]
                 return not (after.kind == "OP" and after.value == ";")
         return False
-    return second.kind != "OP" or second.value in (":", "-", "+")
+    if second.kind == "OP" and second.value not in (":", "-", "+"):
+        return False
+    return (second.kind == "OP" and second.value == ":") or _modifiers(first.value)[0] != "FUNCTION"
 
 
 class _FileParser(Parser):

@@ -319,6 +319,11 @@ def test_st_bodies_are_still_st():
     assert errors(program("x = 1;", "x : INT;"))[0].endswith(
         "expected ':=' for an assignment, found '=' (which compares)"
     )
+    # a body whose first word is no IL operator is ST, its mistake told as ST's
+    for body, found in [("x S= b;", "'S'"), ("foo bar;", "'bar'")]:
+        assert errors(program(body, "x, b : BOOL;"))[0].endswith(
+            f"after '{body.split()[0]}', found identifier {found}"
+        )
 
 
 def test_a_chart_body_is_not_taken_for_il():

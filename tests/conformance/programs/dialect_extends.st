@@ -1,5 +1,5 @@
 (* CODESYS, IEC 3rd edition: object orientation (EXTENDS, METHOD, INTERFACE) is refused.
-   expect error at 5:22: EXTENDS *)
+   expect error at 5:30: EXTENDS *)
 FUNCTION_BLOCK BASE
 END_FUNCTION_BLOCK
 FUNCTION_BLOCK CHILD EXTENDS BASE

@@ -1,5 +1,5 @@
 (* CODESYS: the set and reset assignments S= and R= are refused (write IF ... THEN x := TRUE).
-   expect error at 5:10: *)
+   expect error at 5:3: *)
 PROGRAM P
 VAR b : BOOL; END_VAR
 b S= TRUE;
