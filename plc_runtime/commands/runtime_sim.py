@@ -14,6 +14,7 @@ import signal
 import sys
 import threading
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -457,19 +458,38 @@ def start_opcua(runtime: Runtime, project: Project) -> Closer:
     """The OPC UA server (docs/opcua.md): the tags as nodes, writes as the tag server's; the
     engineering API's token is its password. OSError when it cannot start."""
     from plc_runtime.server import api, opcua_tags
+    from plc_runtime.server.opcua_nodeset import CatalogueError, catalogue_path, read_catalogue
     from plc_runtime.server.tagmap import TagSettings
 
     if not opcua_tags.available():
         raise OSError("the OPC UA server needs the opcua extra: pip install 'plclab[opcua]'")
+    try:
+        catalogue = read_catalogue(catalogue_path(project.path))
+    except CatalogueError as err:
+        print(f"warning: {err}; the OPC UA nodes have no units from it", file=sys.stderr)
+        catalogue = {}
     config = project.opcua
     server = opcua_tags.OpcUaServer(
         TagSettings.of(project.tags), project.state, api.load_token(project.state).value, project.name,
         anonymous=config.anonymous, allow_none="None" in config.security, publish_s=config.publish_ms / 1000,
+        catalogue=catalogue, control=partial(_control, runtime),
     )  # fmt: skip
     host, port = server.start(config.host, config.port or 0)
     runtime.attach(server)
     print(f"runtime: OPC UA server on opc.tcp://{host}:{port}/plclab/", flush=True)
     return server.stop
+
+
+def _control(runtime: Runtime, method: str, user: str) -> str | None:
+    """An OPC UA session's Run, Stop or Restart, as POST /api/plc/run|stop|restart does it (refused
+    in FAULT but Restart), logged with the session's user; None when done, else why not."""
+    if runtime.state is State.FAULT and method != "Restart":
+        refused = f"cannot {method.lower()}: the PLC is in FAULT ({runtime.fault}); call Restart to leave it"
+        print(f"runtime: OPC UA: {user!r} called {method}: refused, {refused}", file=sys.stderr, flush=True)
+        return refused
+    {"Run": runtime.start, "Stop": runtime.stop, "Restart": runtime.restart}[method]()
+    print(f"runtime: OPC UA: {user!r} called {method}; the PLC is {runtime.state.value}", flush=True)
+    return None
 
 
 def start_api(runtime: Runtime, project: Project) -> Closer:

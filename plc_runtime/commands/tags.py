@@ -52,7 +52,7 @@ def run_tags(args: argparse.Namespace) -> int:
         return 1
     try:
         settings = TagSettings.of(project.tags)
-        tags = tag_map(runtime.variables(), settings)
+        tags = tag_map(runtime.variables(), settings, runtime.program)
         endpoint = (project.name, project.tags.host, project.tags.port)
         if args.format == "csv":
             text = to_csv(tags, settings)

@@ -48,6 +48,10 @@ class RuntimeView(Protocol):
     def variables(self) -> list[VarEntry]:
         """Every variable, then the status tags (`_TASK.*`, `_DEV.*`, `_PLC.*`, section "STATUS")."""
 
+    @property
+    def program(self) -> str | None:
+        """The PROGRAM's name when its variables' paths do not start with it; None for a configuration."""
+
     def stats(self) -> dict[str, dict[str, float]]:
         """Per task: exec_us_* and lateness_us_* (min, mean, p99, max), cycles, overruns."""
 

@@ -428,6 +428,13 @@ class Runtime:
         """Every program variable, then the read-only status tags (section "STATUS")."""
         return self._access.variables()
 
+    @property
+    def program(self) -> str | None:
+        """The running PROGRAM's name when its variables' paths do not start with it (a project of
+        one program); None for a CONFIGURATION, whose paths start with the program instances' names."""
+        instance = self._loaded.instance
+        return instance.name if instance.relative else None
+
     def read(self, path: str) -> Any:
         """A variable, a status tag (`_TASK.MAIN.CYCLES`) or a direct address (`%QW0`), as plain Python."""
         return self._access.read(path)
@@ -786,6 +793,10 @@ class PublishView:
 
     def variables(self) -> list[VarEntry]:
         return self._rt.variables()
+
+    @property
+    def program(self) -> str | None:
+        return self._rt.program
 
     def stats(self) -> dict[str, dict[str, float]]:
         return {name: s.as_dict() for name, s in self._rt.stats().items()}

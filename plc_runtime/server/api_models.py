@@ -182,6 +182,10 @@ class TagOut(BaseModel):
     address: int = Field(examples=[0])
     modicon: str = Field(description="the one-based Modicon address", examples=["400001"])
     registers: int = Field(examples=[1])
+    node_id: str = Field(
+        description="the OPC UA node that holds it (docs/opcua.md)", examples=["ns=2;s=MAIN.MOTOR"]
+    )
+    metric: str = Field(description="its Sparkplug B metric name", examples=["MOTOR"])
 
 
 class TagMapOut(BaseModel):

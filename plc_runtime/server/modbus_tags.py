@@ -121,10 +121,14 @@ class TagServer:
         self._taken += len(lines)  # each line is one batch of writes (tag_process.SharedTags.write)
         for line in lines:
             try:
-                writes.extend((name, value) for name, value in json.loads(line))
-            except ValueError:
+                writes.extend(self._writes_of(json.loads(line)))
+            except (ValueError, TypeError):
                 continue  # not a line of writes (nothing else is written there): never stop a scan
         return writes
+
+    def _writes_of(self, message: object) -> list[tuple[str, object]]:
+        """The (path, value) writes of one line from the server process: a JSON list of pairs."""
+        return [(name, value) for name, value in message]  # type: ignore[attr-defined]
 
     def _hand_over(self, tables: tuple[Table, ...] = tuple(Table)) -> None:
         """`tables` as published last to the server process (and the map, when it is new)."""

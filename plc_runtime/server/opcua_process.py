@@ -1,29 +1,33 @@
 """The OPC UA server's own process (`python -m plc_runtime.server.opcua_process`): asyncua over the tags.
 
 Started by server/opcua_tags.py, fed exactly as the Modbus tag server's process is (tag_process.py):
-the tag map on stdin after each deploy, the tables through shared memory, every accepted write
-passed back as a JSON line on stdout and applied by the scan like a Modbus write. Every tag of the
-map is a variable under Objects/PLC: its path split at the dots into folders (programs, FB
-instances, structures), the elements `x[0]`..`x[n]` of an array as one array variable `x`; the
-node id is `ns=<plclab>;s=<tag path>` (an array's: the path without the index). The runtime's
-status tags (`_PLC.*`, `_TASK.*`, `_DEV.*`) are there as Objects/PLC/_PLC/... like any tag.
+the tag map on stdin after each deploy (with the units and ranges of its tags), the tables through
+shared memory, every accepted write passed back as a JSON line on stdout and applied by the scan
+like a Modbus write. Objects/PLC is built by importing the NodeSet2 document of the map
+(server/opcua_nodeset.py, the one `plclab tags --format opcua-nodeset` writes): a program's
+variables under Objects/PLC/<program>, FB instances and structures as folders, the elements
+`x[0]`..`x[n]` of an array as one array variable `x`; the node id is `ns=<plclab>;s=<TagDef.node>`.
 
 Sessions authenticate with a user name and the project's engineering API token as password;
 anonymous sessions are refused unless `[opcua] anonymous = "read"`, and may then only read,
-browse and subscribe. Only the project's tags writable over Modbus are writable here.
+browse and subscribe. Only the project's tags writable over Modbus are writable here, and only an
+authenticated session may call Objects/PLC's Run, Stop and Restart (a line to the runtime, which
+answers on stdin).
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import contextvars
 import hmac
+import json
 import logging
 import os
-import re
 import socket
 import struct
 import threading
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,11 +43,11 @@ from cryptography.x509.oid import ExtendedKeyUsageOID
 
 from plc_runtime.io.shared import Segment, helper_config, messages, say
 from plc_runtime.modbus_tables import Table
-from plc_runtime.server.tag_process import SharedTags, area_sizes
+from plc_runtime.server.opcua_nodeset import METHODS, ROOT_ID, Engineering, nodeset, variables
+from plc_runtime.server.tag_process import SENT, SharedTags, area_sizes
 from plc_runtime.server.tagimage import TagImage, decode
-from plc_runtime.server.tagmap import ENCODINGS, TagDef, TagSettings, WordOrder
+from plc_runtime.server.tagmap import ENCODINGS, OPCUA_NAMESPACE, TagDef, TagSettings, WordOrder
 
-NAMESPACE = "urn:plclab:tags"
 APP_URI = "urn:plclab:runtime"
 CERT_DIR = "opcua"  # in the project's state directory: server.der, server.pem (the key, 0600)
 
@@ -67,17 +71,20 @@ VARIANTS: dict[str, ua.VariantType] = {
     "TIME": ua.VariantType.Int32,
     "LTIME": ua.VariantType.Int64,
 }
-ELEMENT = re.compile(r"(.+)\[(\d+)\]")  # the last part of an array element's path: name[index]
 
 MAX_SESSIONS = 16  # sessions at a time (asyncua's 1000 is far beyond a bench's SCADA and clients)
 MAX_MESSAGE_BYTES = 4 << 20  # the largest request or answer (asyncua's default: 100 MB)
 BUFFER_BYTES = 65535
+CALL_TIMEOUT_S = 10.0  # a method call the runtime has not answered by then: BadTimeout
+REFUSED_LOG_S = 10.0  # at most one line of refused log-ins this often, with the count since the last
 
 READ_ONLY_TYPES = set(USER_TYPES) - {
     ua.ObjectIds.WriteRequest_Encoding_DefaultBinary,
     ua.ObjectIds.CallRequest_Encoding_DefaultBinary,
 }
 SERVER = User(role=UserRole.Admin)  # asyncua's own writes (the server's, not a session's)
+CALLER: contextvars.ContextVar[User | None] = contextvars.ContextVar("caller", default=None)
+log = logging.getLogger("plclab.opcua")
 
 
 def node_id(path: str, ns: int) -> ua.NodeId:
@@ -122,6 +129,8 @@ class TokenUsers(UserManager):
 
     anonymous: bool
     token: str = ""  # handed over on stdin after the start (never on the command line)
+    refusals: int = 0  # refused since the last line
+    logged: float = -REFUSED_LOG_S
 
     def get_user(self, iserver: Any, username: str | None = None, password: str | None = None,
                  certificate: Any = None) -> User | None:  # fmt: skip
@@ -130,8 +139,17 @@ class TokenUsers(UserManager):
         given = (password or "").encode() if isinstance(password, str) else bytes(password or b"")
         if self.token and username and hmac.compare_digest(given, self.token.encode()):
             return User(role=UserRole.User, name=username)
-        logging.getLogger("plclab.opcua").warning("opcua: log-in refused for user %r", username)
+        self.refused(username)
         return None
+
+    def refused(self, username: str | None) -> None:
+        """One line per REFUSED_LOG_S at most, so a password guesser cannot fill the runtime's log."""
+        self.refusals += 1
+        now = time.monotonic()
+        if now - self.logged >= REFUSED_LOG_S:
+            more = f" ({self.refusals - 1} more since the last line)" if self.refusals > 1 else ""
+            log.warning("opcua: log-in refused for user %r%s", username, more)
+            self.logged, self.refusals = now, 0
 
 
 @dataclass
@@ -175,51 +193,31 @@ class AddressSpace:
     server: Server
     ns: int
     tags: SharedTags
+    name: str
     root: Any = None
     variables: dict[ua.NodeId, Variable] = field(default_factory=dict)
     generation: int | None = None
+    units: dict[str, Engineering] = field(default_factory=dict)  # of the next map (opcua_tags)
+    calls: Calls | None = None
 
     async def rebuild(self) -> None:
         if self.root is not None:
             await self.server.delete_nodes([self.root], recursive=True)
-        self.root = await self.server.nodes.objects.add_folder(
-            node_id("PLC", self.ns), ua.QualifiedName("PLC", self.ns)
-        )
+        tags = self.tags.image.tags
+        await self.server.import_xml(xmlstring=nodeset(tags, self.units, self.name))
+        self.root = self.server.get_node(ua.NodeId(ua.Int32(ROOT_ID), ua.Int16(self.ns)))
+        if self.calls is not None:
+            for method, number in METHODS.items():
+                self.server.link_method(
+                    self.server.get_node(ua.NodeId(ua.Int32(number), ua.Int16(self.ns))),
+                    self.calls.method(method),
+                )
         self.variables = {}
-        folders: dict[str, Any] = {"": self.root}
-        groups: dict[str, list[TagDef]] = {}
-        for tag in self.tags.image.tags:
-            if tag.type not in VARIANTS:
-                continue
-            match = ELEMENT.fullmatch(tag.name)
-            groups.setdefault(match.group(1) if match else tag.name, []).append(tag)
-        for path, members in groups.items():
-            array = len(members) > 1 or ELEMENT.fullmatch(members[0].name) is not None
-            if array:
-                members.sort(key=lambda t: int(cast(re.Match, ELEMENT.fullmatch(t.name)).group(2)))
-            parent, _, leaf = path.rpartition(".")
-            folder = await self._folder(folders, parent)
-            nid = node_id(path, self.ns)
-            variable = Variable(nid, members, array)
-            value = [value_of(self.tags, t) for t in members] if array else value_of(self.tags, members[0])
-            node = await folder.add_variable(
-                nid, ua.QualifiedName(leaf, self.ns), ua.Variant(value, variable.variant)
-            )
-            if array:
-                await node.write_value_rank(1)
-                await node.write_array_dimensions([len(members)])
-            if all(t.writable for t in members):
-                await node.set_writable(True)
-            variable.last = value
-            self.variables[nid] = variable
+        for uav in variables(tags):
+            nid = node_id(uav.path, self.ns)
+            self.variables[nid] = Variable(nid, list(uav.tags), uav.array)
         self.generation = self.tags.image.generation
-
-    async def _folder(self, folders: dict[str, Any], path: str) -> Any:
-        if path not in folders:
-            parent, _, name = path.rpartition(".")
-            above = await self._folder(folders, parent)
-            folders[path] = await above.add_folder(node_id(path, self.ns), ua.QualifiedName(name, self.ns))
-        return folders[path]
+        await self.write_changes()
 
     async def refresh(self) -> None:
         """Take up a new map, then write the values that changed (subscribers are told of those)."""
@@ -227,7 +225,10 @@ class AddressSpace:
             self.tags.refresh(table)
         if self.tags.image.generation != self.generation:
             await self.rebuild()
-            return
+        else:
+            await self.write_changes()
+
+    async def write_changes(self) -> None:
         for variable in self.variables.values():
             if variable.array:
                 value: object = [value_of(self.tags, t) for t in variable.tags]
@@ -252,6 +253,58 @@ class AddressSpace:
             if self.tags.write(tag.table, tag.address, encoded) is not None:
                 return status(ua.StatusCodes.BadOutOfRange)
         return status(ua.StatusCodes.Good)
+
+
+@dataclass
+class Calls:
+    """Run, Stop, Restart: each call a line to the runtime, its answer awaited from stdin."""
+
+    tags: SharedTags
+    loop: asyncio.AbstractEventLoop
+    pending: dict[int, asyncio.Future] = field(default_factory=dict)
+    next_id: int = 0
+
+    def method(self, name: str) -> Any:
+        async def call(parent: ua.NodeId, *args: ua.Variant) -> list[ua.Variant]:
+            user = CALLER.get()
+            if user is None or user.role is not UserRole.User:
+                raise ua.UaStatusCodeError(ua.StatusCodes.BadUserAccessDenied)
+            self.next_id += 1
+            answer = self.pending[self.next_id] = self.loop.create_future()
+            self.tags.sent += 1  # a batch as a write's line is: the runtime counts them alike
+            say(json.dumps({"call": name, "id": self.next_id, "user": user.name}))
+            self.tags.sent_area.write(SENT.pack(self.tags.sent))
+            try:
+                refused = await asyncio.wait_for(answer, CALL_TIMEOUT_S)
+            except TimeoutError:
+                raise ua.UaStatusCodeError(ua.StatusCodes.BadTimeout) from None
+            finally:
+                self.pending.pop(self.next_id, None)
+            if refused is not None:
+                log.warning("opcua: %s refused: %s", name, refused)
+                raise ua.UaStatusCodeError(ua.StatusCodes.BadInvalidState)
+            return []
+
+        return call
+
+    def answered(self, call: int, refused: str | None) -> None:
+        future = self.pending.get(call)
+        if future is not None and not future.done():
+            future.set_result(refused)
+
+
+def track_callers() -> None:
+    """Method callbacks are not told the session's user: each session's Call service names it."""
+    plain = InternalSession.call
+
+    async def call(session: InternalSession, params: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
+        token = CALLER.set(session.user)
+        try:
+            return await plain(session, params)
+        finally:
+            CALLER.reset(token)
+
+    InternalSession.call = call  # type: ignore[method-assign,assignment]
 
 
 def route_writes(server: Server, space: AddressSpace) -> None:
@@ -327,14 +380,16 @@ async def serve(config: OpcUaProcessConfig, tags: SharedTags) -> None:
     cert, key = await certificate(config.state, config.host)
     await server.load_certificate(str(cert))
     await server.load_private_key(str(key))
-    space = AddressSpace(server, await server.register_namespace(NAMESPACE), tags)
+    loop, closed = asyncio.get_running_loop(), asyncio.Event()
+    space = AddressSpace(server, await server.register_namespace(OPCUA_NAMESPACE), tags, config.name)
+    calls = space.calls = Calls(tags, loop)
+    track_callers()
     route_writes(server, space)
     try:
         await server.start()
     except OSError:
         say(f"error cannot listen on {config.host}:{config.port}")
         return
-    loop, closed = asyncio.get_running_loop(), asyncio.Event()
 
     def read_messages() -> None:
         for message in messages():
@@ -342,6 +397,10 @@ async def serve(config: OpcUaProcessConfig, tags: SharedTags) -> None:
             if kind == "map":
                 generation, map_, error = rest
                 loop.call_soon_threadsafe(tags.offer, map_, generation, error)
+            elif kind == "units":
+                loop.call_soon_threadsafe(setattr, space, "units", rest[0])
+            elif kind == "called":
+                loop.call_soon_threadsafe(calls.answered, *rest)
             elif kind == "token":
                 users.token = rest[0]
         loop.call_soon_threadsafe(closed.set)

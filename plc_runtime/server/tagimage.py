@@ -280,7 +280,7 @@ class TagImage:
     def _bind(self, view: RuntimeView) -> None:
         """Resolve the map of a new program; one that does not fit is served empty (all exception 02)."""
         try:
-            tags, self.error = tag_map(view.variables(), self.settings), None
+            tags, self.error = tag_map(view.variables(), self.settings, view.program), None
         except TagMapError as err:
             tags, self.error = [], str(err)
         self._install(tags, view.generation, view.getter)

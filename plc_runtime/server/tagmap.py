@@ -91,6 +91,11 @@ MODICON = {
     Table.HOLDING_REGISTER: 400000,
 }
 _SUBRANGE = re.compile(r"(\w+)\(.*\)")
+# The OPC UA server's namespace (docs/opcua.md): the first it registers, so index 2 on its address
+# space, and a tag's node id `ns=2;s=<node path>`.
+OPCUA_NAMESPACE = "urn:plclab:tags"
+OPCUA_NS = 2
+ELEMENT = re.compile(r"(.+)\[(\d+)\]")  # the last part of a one-dimensional array element's path
 
 
 @dataclass(frozen=True)
@@ -116,6 +121,7 @@ class TagDef:
     address: int
     registers: int
     word_order: WordOrder
+    node: str  # the OPC UA variable's path: Objects/PLC/<its parts>, its node id's string
 
     @property
     def writable(self) -> bool:
@@ -131,11 +137,17 @@ class TagDef:
         """The Sparkplug B metric name: the tag's path with "/" between its parts (Sparkplug's folders)."""
         return self.name.replace(".", "/")
 
+    @property
+    def node_id(self) -> str:
+        """The OPC UA node id of the variable that holds the tag (an array element's: the array's)."""
+        return f"ns={OPCUA_NS};s={self.node}"
+
     def record(self) -> dict[str, object]:
         """The tag as CSV/JSON fields (the word order is given once, in the export's metadata)."""
         return {"name": self.name, "type": self.type, "access": self.access, "table": str(self.table),
                 "address": self.address, "modicon": f"{self.modicon:06d}",
-                "registers": self.registers}  # fmt: skip
+                "registers": self.registers, "node_id": self.node_id,
+                "metric": self.metric}  # fmt: skip
 
 
 def encoding_type(type_text: str) -> str | None:
@@ -190,9 +202,24 @@ def _plain(path: str) -> str:
     return "".join(path.split())
 
 
-def tag_map(variables: Sequence[VarEntry], settings: TagSettings = TagSettings()) -> list[TagDef]:
+def node_path(entry_path: str, section: str, program: str | None) -> str:
+    """A tag's OPC UA path: a program's variable under its program (`program` names the one
+    PROGRAM whose variables' paths do not start with it; a configuration's do), the elements of a
+    one-dimensional array as their array; globals and status tags as they are."""
+    path = entry_path
+    if program is not None and section not in (STATUS, "VAR_GLOBAL") and path not in SERVER_STATUS:
+        path = f"{program}.{path}"
+    match = ELEMENT.fullmatch(path)
+    return match.group(1) if match else path
+
+
+def tag_map(
+    variables: Sequence[VarEntry], settings: TagSettings = TagSettings(), program: str | None = None
+) -> list[TagDef]:
     """Tags in the given (declaration) order; an OpenPLC address goes to the first variable at it.
-    The tag server's counters (SERVER_STATUS) come last, after the runtime's status tags."""
+    The tag server's counters (SERVER_STATUS) come last, after the runtime's status tags.
+    `program`: the running PROGRAM's name when its variables' paths do not start with it
+    (RuntimeView.program), for the OPC UA paths."""
     nxt = {(status, t): STATUS_START if status else AUTO_START for status in (True, False) for t in Table}
 
     def auto(path: str, key: tuple[bool, Table], count: int) -> tuple[Table, int]:
@@ -229,11 +256,12 @@ def tag_map(variables: Sequence[VarEntry], settings: TagSettings = TagSettings()
         table, address = place
         writable = not ro and table.writable and exported_writable(entry, patterns)
         access = "rw" if writable else "ro"
-        tags.append(TagDef(entry.path, kind, access, table, address, count, settings.word_order))
+        node = node_path(entry.path, entry.section, program)
+        tags.append(TagDef(entry.path, kind, access, table, address, count, settings.word_order, node))
     for path, kind in SERVER_STATUS.items():
         count = ENCODINGS[kind][0]
         table, address = auto(path, (True, Table.INPUT_REGISTER), count)
-        tags.append(TagDef(path, kind, "ro", table, address, count, settings.word_order))
+        tags.append(TagDef(path, kind, "ro", table, address, count, settings.word_order, path))
     return tags
 
 
@@ -254,7 +282,7 @@ def _openplc_place(loc: Location | None, count: int) -> tuple[Table, int] | None
 
 # ---- exports for SCADA import (`plclab tags`) -------------------------------------------------------
 
-CSV_COLUMNS = ("name", "type", "access", "table", "address", "modicon", "registers")
+CSV_COLUMNS = ("name", "type", "access", "table", "address", "modicon", "registers", "node_id", "metric")
 
 
 def to_csv(tags: Sequence[TagDef], settings: TagSettings) -> str:

@@ -118,13 +118,22 @@ def uatool(tool: str, bench: Bench, *args: str, password: str | None = None) -> 
 
 
 def test_every_tag_is_a_node_under_plc_with_its_iec_type_mapped(classroom):
-    assert classroom.client("browse", "ns=2;s=PLC") == [
-        "2:COUNT", "2:SPEED", "2:ECHO", "2:START", "2:ARR", "2:T", "2:_PLC", "2:_TASK", "2:_TAGS"
+    assert classroom.client("browse", "ns=2;i=1") == [
+        "2:Run", "2:Stop", "2:Restart", "2:MAIN", "2:_PLC", "2:_TASK", "2:_TAGS"
     ]  # fmt: skip
-    assert classroom.client("browse", "ns=2;s=T") == ["2:IN", "2:PT", "2:Q", "2:ET"]
+    assert classroom.client("browse", "ns=2;s=MAIN") == [
+        "2:COUNT",
+        "2:SPEED",
+        "2:ECHO",
+        "2:START",
+        "2:ARR",
+        "2:T",
+    ]
+    assert classroom.client("browse", "ns=2;s=MAIN.T") == ["2:IN", "2:PT", "2:Q", "2:ET"]
     read = classroom.client(
-        "read", "ns=2;s=SPEED", "ns=2;s=START", "ns=2;s=ARR", "ns=2;s=T.PT", "ns=2;s=_PLC.STATE"
-    )
+        "read", "ns=2;s=MAIN.SPEED", "ns=2;s=MAIN.START", "ns=2;s=MAIN.ARR", "ns=2;s=MAIN.T.PT",
+        "ns=2;s=_PLC.STATE",
+    )  # fmt: skip
     assert read == [
         [1.5, "Float"],
         [False, "Boolean"],
@@ -137,21 +146,26 @@ def test_every_tag_is_a_node_under_plc_with_its_iec_type_mapped(classroom):
 
 
 def test_a_write_is_applied_by_the_scan_as_a_modbus_write_is(classroom):
-    done = uatool("uawrite", classroom, "-n", "ns=2;s=SPEED", "-t", "float", "2.25")
+    done = uatool("uawrite", classroom, "-n", "ns=2;s=MAIN.SPEED", "-t", "float", "2.25")
     assert done.returncode == 0, done.stderr
     assert classroom.variable("SPEED") == 2.25  # the program's variable, not only the node
     assert classroom.variable("ECHO") == 4.5  # and the program ran with it
-    assert classroom.client("read", "ns=2;s=ECHO") == [[4.5, "Float"]]
+    assert classroom.client("read", "ns=2;s=MAIN.ECHO") == [[4.5, "Float"]]
 
 
 def test_read_only_tags_wrong_passwords_and_anonymous_writes_are_refused(classroom):
-    assert "BadNotWritable" in uatool("uawrite", classroom, "-n", "ns=2;s=COUNT", "-t", "int32", "5").stdout
-    assert "BadNotWritable" in uatool("uawrite", classroom, "-n", "ns=2;s=START", "-t", "bool", "true").stdout
-    refused = uatool("uawrite", classroom, "-n", "ns=2;s=SPEED", "-t", "float", "9", password="wrong")
+    assert (
+        "BadNotWritable" in uatool("uawrite", classroom, "-n", "ns=2;s=MAIN.COUNT", "-t", "int32", "5").stdout
+    )
+    assert (
+        "BadNotWritable"
+        in uatool("uawrite", classroom, "-n", "ns=2;s=MAIN.START", "-t", "bool", "true").stdout
+    )
+    refused = uatool("uawrite", classroom, "-n", "ns=2;s=MAIN.SPEED", "-t", "float", "9", password="wrong")
     assert refused.returncode != 0
-    assert classroom.client("read", "ns=2;s=SPEED", user="-")[0][1] == "Float"  # anonymous may read
+    assert classroom.client("read", "ns=2;s=MAIN.SPEED", user="-")[0][1] == "Float"  # anonymous may read
     anonymous = subprocess.run(
-        [str(BIN / "uawrite"), "-u", classroom.url, "-n", "ns=2;s=SPEED", "-t", "float", "9"],
+        [str(BIN / "uawrite"), "-u", classroom.url, "-n", "ns=2;s=MAIN.SPEED", "-t", "float", "9"],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert "BadUserAccessDenied" in anonymous.stdout
@@ -159,7 +173,7 @@ def test_read_only_tags_wrong_passwords_and_anonymous_writes_are_refused(classro
 
 
 def test_a_subscription_is_notified_of_each_change(classroom):
-    counts = classroom.client("subscribe", "ns=2;s=COUNT", "3")
+    counts = classroom.client("subscribe", "ns=2;s=MAIN.COUNT", "3")
     assert counts == sorted(counts) and len(set(counts)) == 3
 
 
@@ -168,7 +182,7 @@ def test_a_deploy_that_changes_the_map_rebuilds_the_nodes(classroom):
     auth = {"Authorization": f"Bearer {classroom.token}"}
     done = httpx.post(f"{classroom.api}/api/deploy", json={"sources": {"main.st": changed}}, headers=auth)
     assert done.status_code == 200, done.text
-    read = classroom.client("read", "ns=2;s=ADDED", "ns=2;s=SPEED")
+    read = classroom.client("read", "ns=2;s=MAIN.ADDED", "ns=2;s=MAIN.SPEED")
     assert read == [[42, "Int16"], [2.25, "Float"]]  # the new variable; the kept one keeps its value
 
 
@@ -176,10 +190,14 @@ def test_by_default_only_authenticated_basic256sha256_sessions_are_served(tmp_pa
     bench = Bench(tmp_path, "[opcua]\nport = 4840\n")
     try:
         assert bench.client("endpoints") == ["Basic256Sha256"]
-        assert "error" in bench.client("read", "ns=2;s=SPEED", security="None")
+        assert "error" in bench.client("read", "ns=2;s=MAIN.SPEED", security="None")
         folder = str(tmp_path)
-        assert bench.client("read", folder, "ns=2;s=SPEED", security="Basic256Sha256") == [[1.5, "Float"]]
-        assert "error" in bench.client("read", folder, "ns=2;s=SPEED", user="-", security="Basic256Sha256")
+        assert bench.client("read", folder, "ns=2;s=MAIN.SPEED", security="Basic256Sha256") == [
+            [1.5, "Float"]
+        ]
+        assert "error" in bench.client(
+            "read", folder, "ns=2;s=MAIN.SPEED", user="-", security="Basic256Sha256"
+        )
         for name in ("server.der", "server.pem"):
             assert stat.S_IMODE((bench.state / "opcua" / name).stat().st_mode) == 0o600
     finally:

@@ -201,14 +201,16 @@ def test_a_program_too_big_for_the_address_space_is_one_clear_error():
 
 def test_csv_and_json_exports_carry_the_word_order_and_the_same_rows():
     settings = TagSettings(WordOrder.LOW_FIRST)
-    tags = tag_map(variables(LOCATED), settings)
+    tags = tag_map(variables(LOCATED), settings, "P")
     text = to_csv(tags, settings)
     first, rest = text.split("\n", 1)
     assert first == "# plclab tag map; word_order=low_first"
     rows = list(csv.DictReader(io.StringIO(rest)))
-    assert list(rows[0]) == ["name", "type", "access", "table", "address", "modicon", "registers"]
+    assert list(rows[0]) == ["name", "type", "access", "table", "address", "modicon", "registers",
+                             "node_id", "metric"]  # fmt: skip
     assert rows[5] == {"name": "MD", "type": "REAL", "access": "rw", "table": "holding_register",
-                       "address": "2050", "modicon": "402051", "registers": "2"}  # fmt: skip
+                       "address": "2050", "modicon": "402051", "registers": "2",
+                       "node_id": "ns=2;s=P.MD", "metric": "MD"}  # fmt: skip
     doc = json.loads(to_json(tags, settings))
     assert doc["word_order"] == "low_first"
     assert [{k: str(v) for k, v in t.items()} for t in doc["tags"]] == rows
@@ -263,3 +265,41 @@ def test_node_red_reads_each_table_in_blocks_within_one_request_that_never_split
     assert [(r["dataType"], r["adr"], r["quantity"]) for r in reads] == [
         ("HoldingRegister", "8192", "124"), ("HoldingRegister", "8316", "36")]  # fmt: skip
     assert all(r["server"] == client["id"] for r in reads) and client["tcpPort"] == "5502"
+
+
+CONFIGURED = """
+PROGRAM Mixer
+VAR
+    speed : REAL;
+    arr : ARRAY[1..2] OF INT;
+    t : TON;
+END_VAR
+END_PROGRAM
+CONFIGURATION Plant
+VAR_GLOBAL
+    level : INT;
+END_VAR
+RESOURCE R ON PLC
+    TASK Main(INTERVAL := T#10ms, PRIORITY := 1);
+    PROGRAM Line1 WITH Main : Mixer;
+END_RESOURCE
+END_CONFIGURATION
+"""
+
+
+def test_node_ids_put_a_programs_variables_under_its_name_and_an_arrays_elements_in_one_node():
+    lone = load_sources({"test.st": CONFIGURED.split("CONFIGURATION")[0]}).instantiate()
+    assert lone.relative
+    nodes = {t.name: t.node_id for t in tag_map(lone.variables(), program=lone.name)}
+    assert nodes == {"SPEED": "ns=2;s=MIXER.SPEED", "ARR[1]": "ns=2;s=MIXER.ARR",
+                     "ARR[2]": "ns=2;s=MIXER.ARR",
+                     "T.IN": "ns=2;s=MIXER.T.IN", "T.PT": "ns=2;s=MIXER.T.PT", "T.Q": "ns=2;s=MIXER.T.Q",
+                     "T.ET": "ns=2;s=MIXER.T.ET", "_TAGS.CLIENTS": "ns=2;s=_TAGS.CLIENTS",
+                     "_TAGS.REQUESTS": "ns=2;s=_TAGS.REQUESTS",
+                     "_TAGS.EXCEPTIONS": "ns=2;s=_TAGS.EXCEPTIONS"}  # fmt: skip
+    configured = load_sources({"test.st": CONFIGURED}).instantiate()
+    assert not configured.relative  # the instances' names start the paths: nothing is added
+    nodes = {t.name: t.node_id for t in tag_map(configured.variables())}
+    assert nodes["LEVEL"] == "ns=2;s=LEVEL" and nodes["LINE1.SPEED"] == "ns=2;s=LINE1.SPEED"
+    assert nodes["LINE1.ARR[2]"] == "ns=2;s=LINE1.ARR"
+    assert {t.name: t.metric for t in tag_map(configured.variables())}["LINE1.T.ET"] == "LINE1/T/ET"

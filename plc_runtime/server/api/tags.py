@@ -17,5 +17,5 @@ router = APIRouter(prefix="/api", tags=["tags"])
 def get_tags(runtime: RuntimeDep) -> Response:
     """The Modbus tag map, the same document as `plclab tags --format json`."""
     settings = TagSettings.of(runtime.project.tags)
-    text = to_json(tag_map(runtime.variables(), settings), settings)
+    text = to_json(tag_map(runtime.variables(), settings, runtime.program), settings)
     return Response(text, media_type="application/json")
