@@ -25,11 +25,13 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 # The system programs the tests run (chromium) come first: tools/system-packages.sh installs them or
-# says how; tools/fuxa.sh installs FUXA (npm) into ~/.cache/plclab once. pytest exits 5 when no test was
+# says how; tools/fuxa.sh and tools/node-red.sh install FUXA and Node-RED (npm) into ~/.cache/plclab once.
+# pytest exits 5 when no test was
 # collected: absent tests are not a failure.
 test: lint
 	@bash tools/system-packages.sh
 	@bash tools/fuxa.sh >/dev/null
+	@bash tools/node-red.sh >/dev/null
 	$(BIN)/python -m pytest; rc=$$?; if [ $$rc -eq 5 ]; then rc=0; fi; exit $$rc
 
 bench: $(STAMP)

@@ -6,8 +6,9 @@
 # Node-RED's red.js. Without node and npm it says so and exits 0 (the test skips).
 set -euo pipefail
 
-version=5.0.7
-modbus=5.60.2  # node-red-contrib-modbus
+version=4.1.18  # the last Node-RED for Node.js 20 (5.x needs Node.js 22.9)
+modbus=5.23.3  # node-red-contrib-modbus: the last whose dependencies are all in the npm registry
+# (from 5.45 it fetches @openp4nr/modbus-serial from dl.cloudsmith.io)
 cache="${PLCLAB_CACHE:-$HOME/.cache/plclab}/node-red"
 red="$cache/node_modules/node-red/red.js"
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
