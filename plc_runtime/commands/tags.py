@@ -1,4 +1,5 @@
-"""`plclab tags PROJECT`: the Modbus tag map of a project, as CSV or JSON for SCADA import.
+"""`plclab tags PROJECT`: the tag map of a project, as CSV or JSON, a FUXA device list, a Node-RED flow
+or the OPC UA server's address space as a NodeSet2 document, for SCADA import.
 
 The map comes from the same runtime variables and function as the running tag server's, so an
 import matches what `plclab runtime` serves. Exit codes: 0 written; 1 a bad project, compile errors
@@ -14,6 +15,13 @@ from pathlib import Path
 from plc_runtime.io.setup import realtime
 from plc_runtime.lang.diagnostics import CompileError
 from plc_runtime.project import ProjectError, load_project
+from plc_runtime.server.opcua_nodeset import (
+    CatalogueError,
+    catalogue_path,
+    engineering,
+    nodeset,
+    read_catalogue,
+)
 from plc_runtime.server.tagmap import (
     TagMapError,
     TagSettings,
@@ -26,16 +34,18 @@ from plc_runtime.server.tagmap import (
     unmatched_patterns,
 )
 
-FORMATS = ("csv", "json", "fuxa", "node-red")
+FORMATS = ("csv", "json", "fuxa", "node-red", "opcua-nodeset")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     tags = subparsers.add_parser(
         "tags",
-        help="print the Modbus tag map of a project (CSV, JSON, a FUXA device, a Node-RED flow)",
+        help="print the tag map of a project (CSV, JSON, a FUXA device, a Node-RED flow, an OPC UA NodeSet2)",
         description="Compile the project's programs and print every tag the runtime's Modbus server "
-        "exports: name, type, access, table, address, Modicon address, registers; or the same map as "
-        "a FUXA device list or a Node-RED flow to import (docs/tag-server.md).",
+        "exports: name, type, access, table, address, Modicon address, registers, OPC UA node id, "
+        "Sparkplug metric; or the same map as a FUXA device list or a Node-RED flow to import "
+        "(docs/tag-server.md), or the OPC UA server's address space as a NodeSet2 XML document "
+        "(docs/opcua.md).",
     )
     tags.add_argument("project", type=Path, metavar="PROJECT", help="project file (.toml)")
     tags.add_argument("--format", choices=FORMATS, default="csv", help="output format (csv)")
@@ -60,6 +70,13 @@ def run_tags(args: argparse.Namespace) -> int:
             text = to_json(tags, settings)
         elif args.format == "node-red":
             text = to_node_red(tags, settings, *endpoint)
+        elif args.format == "opcua-nodeset":
+            try:
+                catalogue = read_catalogue(catalogue_path(project.path))
+            except CatalogueError as err:
+                print(f"warning: {err}; the nodes have no units from it", file=sys.stderr)
+                catalogue = {}
+            text = nodeset(tags, engineering(runtime.variables(), catalogue), project.name)
         else:
             text = to_fuxa(tags, settings, *endpoint)
             if skipped := fuxa_skipped(tags):

@@ -7,8 +7,8 @@ text into its asyncua server, so the two can never differ. Pure: no asyncua here
 Objects/PLC (`ns=1;i=1` in the document, the server's plclab namespace) holds the run/stop
 methods and a folder per program, FB instance and structure; each tag is a variable at its
 `TagDef.node` path (an array's elements one array variable). A variable the program or the HMI
-catalogue gives a unit or range to is an AnalogItemType with EngineeringUnits (EUInformation,
-UNECE code) and EURange properties.
+catalogue gives a unit or range to is an AnalogItemType (with a range) or a BaseAnalogType (a unit
+alone) with EngineeringUnits (EUInformation, UNECE code) and EURange properties.
 """
 
 from __future__ import annotations
@@ -46,7 +46,9 @@ ALIASES = {
     "Range": "i=884", "EUInformation": "i=887", "Organizes": "i=35", "HasComponent": "i=47",
     "HasProperty": "i=46", "HasTypeDefinition": "i=40",
 }  # fmt: skip
-FOLDER_TYPE, VARIABLE_TYPE, ANALOG_ITEM_TYPE, PROPERTY_TYPE = "i=61", "i=63", "i=2368", "i=68"
+FOLDER_TYPE, VARIABLE_TYPE, PROPERTY_TYPE = "i=61", "i=63", "i=68"
+# Part 8 5.3.2: AnalogItemType needs an EURange; BaseAnalogType (1.04) takes a unit alone.
+ANALOG_ITEM_TYPE, BASE_ANALOG_TYPE = "i=2368", "i=15318"
 OBJECTS_FOLDER = "i=85"
 XML_ENCODINGS = {"EUInformation": "i=888", "Range": "i=885"}  # the ExtensionObjects' TypeId: DefaultXml
 UNECE_URI = "http://www.opcfoundation.org/UA/units/un/cefact"
@@ -255,11 +257,18 @@ def nodeset(tags: Sequence[TagDef], units: Mapping[str, Engineering], name: str)
         data_type, _ = DATA_TYPES[variable.tags[0].type]
         access = 3 if variable.writable else 1  # CurrentRead, CurrentWrite (Part 3 8.57)
         given = units.get(variable.tags[0].name) if not variable.array else units.get(variable.path)
-        analog = given is not None and data_type != "Boolean" and (given.unit or given.low is not None)
+        analog = (
+            given is not None
+            and data_type != "Boolean"
+            and (given.unit or given.low is not None or given.high is not None)
+        )
         rank = (f' ValueRank="1" ArrayDimensions="{len(variable.tags)}"' if variable.array
                 else ' ValueRank="-1"')  # fmt: skip
         node = _node(variable.path)
-        type_definition = ANALOG_ITEM_TYPE if analog else VARIABLE_TYPE
+        type_definition = VARIABLE_TYPE
+        if analog and given is not None:
+            ranged = given.low is not None or given.high is not None
+            type_definition = ANALOG_ITEM_TYPE if ranged else BASE_ANALOG_TYPE
         description = given.description if given is not None else ""
         lines.extend([
             f'  <UAVariable NodeId="{node}" BrowseName="1:{escape(label)}" ParentNodeId="{_node(parent)}" '

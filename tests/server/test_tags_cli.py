@@ -37,7 +37,8 @@ def test_csv_lists_every_tag_with_type_access_and_address(tmp_path, capsys):
     assert header == "# plclab tag map; word_order=high_first"
     rows = {r["name"]: r for r in csv.DictReader(io.StringIO(body))}
     assert rows["GAIN"] == {"name": "GAIN", "type": "REAL", "access": "rw", "table": "holding_register",
-                            "address": "2048", "modicon": "402049", "registers": "2"}  # fmt: skip
+                            "address": "2048", "modicon": "402049", "registers": "2",
+                            "node_id": "ns=2;s=P.GAIN", "metric": "GAIN"}  # fmt: skip
     assert (rows["LEVEL"]["table"], rows["LEVEL"]["access"]) == ("input_register", "ro")
     assert (rows["ENABLE"]["table"], rows["ENABLE"]["address"]) == ("coil", "8192")
     assert rows["_TASK.MAIN.CYCLES"]["table"] == "input_register"
@@ -52,7 +53,7 @@ def test_json_to_a_file_with_the_project_word_order(tmp_path, capsys):
     doc = json.loads(out.read_text(encoding="utf-8"))
     assert doc["word_order"] == "low_first"
     assert {"name": "MOTOR", "type": "INT", "access": "rw", "table": "holding_register", "address": 0,
-            "modicon": "400001", "registers": 1} in doc["tags"]  # fmt: skip
+            "modicon": "400001", "registers": 1, "node_id": "ns=2;s=P.MOTOR", "metric": "MOTOR"} in doc["tags"]  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -92,4 +93,6 @@ def test_the_access_column_follows_tags_writable_and_an_unmatched_pattern_is_war
     }
     assert err == f"warning: {path}: tags.writable: 'speed' matches no variable\n"
     assert main(["tags", str(project(tmp_path))]) == 0
-    assert "\nENABLE,BOOL,ro,coil,8192,008193,1\n" in capsys.readouterr().out  # by default: ro, same place
+    assert (
+        "\nENABLE,BOOL,ro,coil,8192,008193,1,ns=2;s=P.ENABLE,ENABLE\n" in capsys.readouterr().out
+    )  # by default: ro, same place
