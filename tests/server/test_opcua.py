@@ -42,6 +42,7 @@ programs = ["main.st"]
 watch = false
 [task]
 realtime_priority = 0
+watchdog_factor = 1000
 [tags]
 port = 0
 writable = ["SPEED", "ARR*"]
@@ -218,3 +219,93 @@ def test_the_opcua_table_is_checked_key_by_key(tmp_path):
             load_project(path)
     path.write_text(PROJECT.format(opcua=""), encoding="utf-8")
     assert load_project(path).opcua.port is None  # off by default
+
+
+def test_run_stop_and_restart_are_methods_only_an_authenticated_session_may_call(classroom):
+    status = f"{classroom.api}/api/status"
+    stopped = uatool("uacall", classroom, "-n", "ns=2;i=1", "-m", "2:Stop")  # Objects/PLC/Stop
+    assert stopped.returncode == 0, stopped.stdout + stopped.stderr
+    assert httpx.get(status, timeout=5).json()["state"] == "STOP"
+    anonymous = subprocess.run(
+        [str(BIN / "uacall"), "-u", classroom.url, "-n", "ns=2;i=1", "-m", "2:Run"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert anonymous.returncode != 0 and "BadUserAccessDenied" in anonymous.stdout
+    assert httpx.get(status, timeout=5).json()["state"] == "STOP"  # the anonymous Run did nothing
+    ran = uatool("uacall", classroom, "-n", "ns=2;i=1", "-m", "2:Run")
+    assert ran.returncode == 0, ran.stdout + ran.stderr
+    assert httpx.get(status, timeout=5).json()["state"] == "RUN"
+
+
+def test_a_uasubscribe_process_is_told_each_new_count(classroom):
+    watcher = subprocess.Popen(
+        [str(BIN / "uasubscribe"), "-u", classroom.url, "--user", "engineer", "--password", classroom.token,
+         "-n", "ns=2;s=MAIN.COUNT"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )  # fmt: skip
+    try:
+        assert watcher.stdout is not None
+        counts = []
+        for line in watcher.stdout:
+            if found := re.search(r"Variant\(Value=(\d+), VariantType=<VariantType\.Int32", line):
+                counts.append(int(found.group(1)))
+                if len(counts) == 3:
+                    break
+        assert counts == sorted(counts) and len(set(counts)) == 3
+    finally:
+        watcher.kill()
+        watcher.wait()
+
+
+def test_the_servers_limits_sessions_message_size_and_refused_log_ins(tmp_path):
+    """16 sessions at a time, the 17th refused; a request past 4 MB refused and the connection
+    closed, the server serving on; a run of refused log-ins logged once."""
+    bench = Bench(tmp_path, CLASSROOM)
+    try:
+        answers, served = bench.client("sessions", "17", "ns=2;s=MAIN.SPEED")
+        assert answers == ["ok"] * 16 + ["BadMaxConnectionsReached"] and served == "Float"
+        assert bench.client("write-bytes", "ns=2;s=MAIN.SPEED", str(5 << 20)) == [
+            "BadRequestTooLarge",
+            "Float",
+        ]
+        assert bench.client("write-bytes", "ns=2;s=MAIN.SPEED", str(3 << 20)) == ["BadTypeMismatch", "Float"]
+        guesses = [
+            subprocess.Popen(
+                [
+                    str(BIN / "uaread"),
+                    "-u",
+                    bench.url,
+                    "--user",
+                    "engineer",
+                    "--password",
+                    f"guess{i}",
+                    "-n",
+                    "ns=2;s=MAIN.SPEED",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )  # fmt: skip
+            for i in range(6)
+        ]
+        assert all(guess.wait(60) != 0 for guess in guesses)
+    finally:
+        bench.proc.send_signal(signal.SIGTERM)
+        _, stderr = bench.proc.communicate(timeout=30)
+    logged = stderr.count("opcua: log-in refused for user 'engineer'")
+    assert 1 <= logged < 6, stderr  # at most one line per 10 s, each counting those it stands for
+
+
+def test_refused_log_ins_are_logged_once_per_ten_seconds_with_a_count(monkeypatch, caplog):
+    from plc_runtime.server import opcua_process
+
+    now = [100.0]
+    monkeypatch.setattr(opcua_process.time, "monotonic", lambda: now[0])
+    users = opcua_process.TokenUsers(anonymous=False, token="secret")
+    for step in (0.0, 1.0, 1.0, 9.0, 0.5):  # at 100, 101, 102, 111, 111.5
+        now[0] += step
+        assert users.get_user(None, "eve", "guess") is None
+    assert users.get_user(None, "ann", "secret") is not None
+    assert [r.getMessage() for r in caplog.records] == [
+        "opcua: log-in refused for user 'eve'",
+        "opcua: log-in refused for user 'eve' (2 more since the last line)",
+    ]

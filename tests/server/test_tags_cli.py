@@ -53,7 +53,8 @@ def test_json_to_a_file_with_the_project_word_order(tmp_path, capsys):
     doc = json.loads(out.read_text(encoding="utf-8"))
     assert doc["word_order"] == "low_first"
     assert {"name": "MOTOR", "type": "INT", "access": "rw", "table": "holding_register", "address": 0,
-            "modicon": "400001", "registers": 1, "node_id": "ns=2;s=P.MOTOR", "metric": "MOTOR"} in doc["tags"]  # fmt: skip
+            "modicon": "400001", "registers": 1, "node_id": "ns=2;s=P.MOTOR",
+            "metric": "MOTOR"} in doc["tags"]  # fmt: skip
 
 
 @pytest.mark.parametrize(
