@@ -50,6 +50,7 @@ writable = ["SPEED", "ARR*"]
 port = 0
 {opcua}
 """
+CATALOGUE = '[display."SPEED"]\nunit = "m/s"\nmin = 0.0\nmax = 5.0\n'
 CLASSROOM = (
     '[opcua]\nport = 4840\nanonymous = "read"\nsecurity = ["Basic256Sha256", "None"]\npublish_ms = 20\n'
 )
@@ -60,6 +61,7 @@ class Bench:
 
     def __init__(self, folder: Path, opcua: str) -> None:
         (folder / "main.st").write_text(PROGRAM, encoding="utf-8")
+        (folder / "ua.hmi.toml").write_text(CATALOGUE, encoding="utf-8")  # the HMI's: units, ranges
         self.project = folder / "ua.toml"
         self.project.write_text(PROJECT.format(opcua=opcua), encoding="utf-8")
         env = {k: v for k, v in os.environ.items() if k != "PLCLAB_API_TOKEN"}
@@ -142,6 +144,7 @@ def test_every_tag_is_a_node_under_plc_with_its_iec_type_mapped(classroom):
         [0, "Int32"],
         [read[4][0], "Int16"],
     ]
+    assert classroom.client("units", "ns=2;s=MAIN.SPEED") == ["m/s", 0.0, 5.0]  # from ua.hmi.toml
     cycles = uatool("uaread", classroom, "-n", "ns=2;s=_TASK.MAIN.CYCLES")
     assert cycles.returncode == 0 and int(cycles.stdout.split()[-1]) > 0, cycles.stderr
 
@@ -241,7 +244,8 @@ def test_a_uasubscribe_process_is_told_each_new_count(classroom):
     watcher = subprocess.Popen(
         [str(BIN / "uasubscribe"), "-u", classroom.url, "--user", "engineer", "--password", classroom.token,
          "-n", "ns=2;s=MAIN.COUNT"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )  # fmt: skip
     try:
         assert watcher.stdout is not None
