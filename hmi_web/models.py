@@ -86,6 +86,13 @@ class HmiTagOut(BaseModel):
     max: Number | None
     enum: list[str] | None = Field(description="an integer tag's value names")
     device: Literal["plc", "rig"]
+    modbus: str = Field(description="the one-based Modicon address", examples=["408193"])
+    node_id: str = Field(
+        description='its OPC UA node id ("" for the rig\'s tags)', examples=["ns=2;s=MAIN.X"]
+    )
+    metric: str = Field(
+        description='its Sparkplug B metric name ("" for the rig\'s tags)', examples=["PENDULUM/X"]
+    )
 
 
 class HmiWriteOut(BaseModel):

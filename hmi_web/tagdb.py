@@ -61,6 +61,7 @@ BIT_TABLES = ("coil", "discrete_input")
 Access = Literal["ro", "rw"]
 DeviceName = Literal["plc", "rig"]  # the two devices the HMI polls
 WRITABLE_TABLES = ("coil", "holding_register")
+MODICON = {"coil": 0, "discrete_input": 100000, "input_register": 300000, "holding_register": 400000}
 MAX_REGISTERS = 125
 MAX_BITS = 2000
 
@@ -86,6 +87,13 @@ class DeviceTag:
     address: int
     registers: int
     low_first: bool = False
+    node_id: str = ""  # the runtime's map names its OPC UA node and Sparkplug metric; "" elsewhere
+    metric: str = ""
+
+    @property
+    def modicon(self) -> str:
+        """The one-based Modicon address SCADAs show (holding register 0 is 400001)."""
+        return f"{MODICON[self.table] + self.address + 1:06d}"
 
     @property
     def bits(self) -> bool:
@@ -314,7 +322,8 @@ def _tag(row: Any, low_first: bool, where: str) -> DeviceTag:
         raise TagListError(f"{where}: {name}: `access` must be ro or rw")
     access: Access = "ro" if given == "ro" or table in BIT_TABLES[1:] + ("input_register",) else "rw"
     registers = 1 if bits else ENCODINGS[kind][0]
-    return DeviceTag(name.upper(), kind, access, table, address, registers, low_first)
+    node_id, metric = (str(row.get(key) or "").strip() for key in ("node_id", "metric"))
+    return DeviceTag(name.upper(), kind, access, table, address, registers, low_first, node_id, metric)
 
 
 def _unique(tags: list[DeviceTag], where: str) -> list[DeviceTag]:

@@ -36,6 +36,9 @@ async def tags(session: Viewer, hmi: HmiDep) -> list[HmiTagOut]:
                 max=d.max,
                 enum=list(d.enum) or None,
                 device=tag.device,
+                modbus=tag.defn.modicon,
+                node_id=tag.defn.node_id,
+                metric=tag.defn.metric,
             )
         )
     return out

@@ -96,6 +96,8 @@ def test_tag_list_says_what_this_role_may_write(hmi_client):
     assert tags["MAXIMUM"]["access"] == "ro" and tags["MAXIMUM"]["writable"] is False
     assert tags["MODE"]["enum"] == ["HOLD", "STEP", "SINE"]
     assert "_PLC.STATE" in tags
+    setpoint = {k: tags["SETPOINTBASE"][k] for k in ("modbus", "node_id", "metric")}
+    assert setpoint == {"modbus": "408193", "node_id": "ns=2;s=MAIN.SETPOINTBASE", "metric": "SETPOINTBASE"}
 
 
 def test_websocket_sends_a_snapshot_then_only_changes(hmi_client):

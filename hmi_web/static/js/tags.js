@@ -76,6 +76,9 @@ export function mountTags(root) {
           cells.quality,
           cells.time,
           h("td", { class: "dim" }, `${tag.type} ${tag.access}`),
+          h("td", { class: "mono dim" }, tag.modbus),
+          h("td", { class: "mono dim" }, tag.node_id),
+          h("td", { class: "mono dim" }, tag.metric),
           h("td", {}, editor(tag)),
         );
         rows.set(tag.name, { row, tag, ...cells });
@@ -128,9 +131,19 @@ export function mountTags(root) {
             h(
               "tr",
               {},
-              ["Name", "Description", "Value", "Unit", "Quality", "Time", "Type", "Write"].map((c) =>
-                h("th", { class: c === "Value" || c === "Time" ? "num" : "" }, c),
-              ),
+              [
+                "Name",
+                "Description",
+                "Value",
+                "Unit",
+                "Quality",
+                "Time",
+                "Type",
+                "Modbus",
+                "OPC UA node",
+                "Sparkplug metric",
+                "Write",
+              ].map((c) => h("th", { class: c === "Value" || c === "Time" ? "num" : "" }, c)),
             ),
           ),
           body,
