@@ -197,6 +197,10 @@ def _node(path: str) -> str:
     return f"ns=1;i={ROOT_ID}" if not path else f"ns=1;s={escape(path)}"
 
 
+def _description(text: str) -> list[str]:
+    return [f"    <Description>{escape(text)}</Description>"] if text else []
+
+
 def _number(value: float) -> str:
     return repr(float(value)) if math.isfinite(value) else ("INF" if value > 0 else "-INF")
 
@@ -220,9 +224,9 @@ def nodeset(tags: Sequence[TagDef], units: Mapping[str, Engineering], name: str)
     def folder(path: str, parent: str, label: str, description: str) -> None:
         parent_id = OBJECTS_FOLDER if path == "" else _node(parent)
         lines.extend([
-            f'  <UAObject NodeId="{_node(path)}" BrowseName="1:{escape(label)}">',
+            f'  <UAObject NodeId="{_node(path)}" BrowseName="1:{escape(label)}" ParentNodeId="{parent_id}">',
             f"    <DisplayName>{escape(label)}</DisplayName>",
-            f"    <Description>{escape(description)}</Description>",
+            *_description(description),
             "    <References>",
             f'      <Reference ReferenceType="HasTypeDefinition">{FOLDER_TYPE}</Reference>',
             f'      <Reference ReferenceType="Organizes" IsForward="false">{parent_id}</Reference>',
@@ -274,7 +278,7 @@ def nodeset(tags: Sequence[TagDef], units: Mapping[str, Engineering], name: str)
             f'  <UAVariable NodeId="{node}" BrowseName="1:{escape(label)}" ParentNodeId="{_node(parent)}" '
             f'DataType="{data_type}"{rank} AccessLevel="{access}" UserAccessLevel="{access}">',
             f"    <DisplayName>{escape(label)}</DisplayName>",
-            f"    <Description>{escape(description)}</Description>",
+            *_description(description),
             "    <References>",
             f'      <Reference ReferenceType="HasTypeDefinition">{type_definition}'
             "</Reference>",
