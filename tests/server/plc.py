@@ -17,6 +17,7 @@ class InstanceView:
         self.generation = 1
         self.state = "RUN"
         self.time_us = 0
+        self.program = instance.name if instance.relative else None
 
     def getter(self, path: str) -> Callable[[], Any]:
         if path in self.status:
