@@ -261,7 +261,8 @@ def test_the_tag_map_is_the_plclab_tags_document(rt, client, run_plclab):
     assert tags["word_order"] == "high_first"
     motor = next(t for t in tags["tags"] if t["name"] == "MOTOR")
     assert motor == {"name": "MOTOR", "type": "INT", "access": "rw", "table": "holding_register",
-                     "address": 0, "modicon": "400001", "registers": 1}  # fmt: skip
+                     "address": 0, "modicon": "400001", "registers": 1, "node_id": "ns=2;s=MAIN.MOTOR",
+                     "metric": "MOTOR"}  # fmt: skip
     cli = run_plclab("tags", str(rt.project.path), "--format", "json")
     assert cli.returncode == 0, cli.stderr
     assert json.loads(cli.stdout) == tags
