@@ -195,16 +195,16 @@ class AddressSpace:
     tags: SharedTags
     name: str
     root: Any = None
+    imported: list[ua.NodeId] = field(default_factory=list)  # every node of Objects/PLC
     variables: dict[ua.NodeId, Variable] = field(default_factory=dict)
     generation: int | None = None
     units: dict[str, Engineering] = field(default_factory=dict)  # of the next map (opcua_tags)
     calls: Calls | None = None
 
     async def rebuild(self) -> None:
-        if self.root is not None:
-            await self.server.delete_nodes([self.root], recursive=True)
+        await self.remove()
         tags = self.tags.image.tags
-        await self.server.import_xml(xmlstring=nodeset(tags, self.units, self.name))
+        self.imported = await self.server.import_xml(xmlstring=nodeset(tags, self.units, self.name))
         self.root = self.server.get_node(ua.NodeId(ua.Int32(ROOT_ID), ua.Int16(self.ns)))
         if self.calls is not None:
             for method, number in METHODS.items():
@@ -218,6 +218,18 @@ class AddressSpace:
             self.variables[nid] = Variable(nid, list(uav.tags), uav.array)
         self.generation = self.tags.image.generation
         await self.write_changes()
+
+    async def remove(self) -> None:
+        """Delete the nodes imported last. Only Objects refers to them from outside (their other
+        references are their own, deleted with them), so no node has to search the whole address
+        space for references to them, as asyncua's recursive delete does for each (minutes for
+        thousands of tags)."""
+        if self.root is None:
+            return
+        await self.server.nodes.objects.delete_reference(self.root, ua.ObjectIds.Organizes)
+        items = [ua.DeleteNodesItem(NodeId=n, DeleteTargetReferences=False) for n in self.imported]
+        await self.server.iserver.isession.delete_nodes(ua.DeleteNodesParameters(NodesToDelete=items))
+        self.root, self.imported = None, []
 
     async def refresh(self) -> None:
         """Take up a new map, then write the values that changed (subscribers are told of those)."""
