@@ -224,20 +224,28 @@ def test_the_opcua_table_is_checked_key_by_key(tmp_path):
     assert load_project(path).opcua.port is None  # off by default
 
 
-def test_run_stop_and_restart_are_methods_only_an_authenticated_session_may_call(classroom):
-    status = f"{classroom.api}/api/status"
-    stopped = uatool("uacall", classroom, "-n", "ns=2;i=1", "-m", "2:Stop")  # Objects/PLC/Stop
-    assert stopped.returncode == 0, stopped.stdout + stopped.stderr
-    assert httpx.get(status, timeout=5).json()["state"] == "STOP"
-    anonymous = subprocess.run(
-        [str(BIN / "uacall"), "-u", classroom.url, "-n", "ns=2;i=1", "-m", "2:Run"],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
-    assert anonymous.returncode != 0 and "BadUserAccessDenied" in anonymous.stdout
-    assert httpx.get(status, timeout=5).json()["state"] == "STOP"  # the anonymous Run did nothing
-    ran = uatool("uacall", classroom, "-n", "ns=2;i=1", "-m", "2:Run")
-    assert ran.returncode == 0, ran.stdout + ran.stderr
-    assert httpx.get(status, timeout=5).json()["state"] == "RUN"
+def test_run_stop_and_restart_are_methods_only_an_authenticated_session_may_call(tmp_path):
+    bench = Bench(tmp_path, CLASSROOM)
+    try:
+        status = f"{bench.api}/api/status"
+        stopped = uatool("uacall", bench, "-n", "ns=2;i=1", "-m", "2:Stop")  # Objects/PLC/Stop
+        assert stopped.returncode == 0, stopped.stdout + stopped.stderr
+        assert httpx.get(status, timeout=5).json()["state"] == "STOP"
+        anonymous = subprocess.run(
+            [str(BIN / "uacall"), "-u", bench.url, "-n", "ns=2;i=1", "-m", "2:Run"],
+            capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+        assert anonymous.returncode != 0 and "BadUserAccessDenied" in anonymous.stdout
+        assert httpx.get(status, timeout=5).json()["state"] == "STOP"  # the anonymous Run did nothing
+        ran = uatool("uacall", bench, "-n", "ns=2;i=1", "-m", "2:Run")
+        assert ran.returncode == 0, ran.stdout + ran.stderr
+        assert httpx.get(status, timeout=5).json()["state"] == "RUN"
+    finally:
+        bench.proc.send_signal(signal.SIGTERM)
+        stdout, _ = bench.proc.communicate(timeout=30)
+    assert "runtime: OPC UA: 'engineer' called Stop; the PLC is STOP\n" in stdout  # the runtime's log
+    assert "runtime: OPC UA: 'engineer' called Run; the PLC is RUN\n" in stdout
+    assert stdout.count("called") == 2  # the anonymous call never reached the runtime
 
 
 def test_a_uasubscribe_process_is_told_each_new_count(classroom):
