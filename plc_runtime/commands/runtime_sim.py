@@ -26,7 +26,7 @@ from plant_sim.plant import Plant
 from plc_runtime.commands.sweep import SweepError, run_sweep
 from plc_runtime.engine.deploys import DeployStore
 from plc_runtime.engine.events import DeployFinished, DeviceChanged, Faulted, RetainProblems, RuntimeEvent
-from plc_runtime.engine.runtime import Runtime, State
+from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import lockstep, realtime
 from plc_runtime.lang.diagnostics import CompileError
@@ -483,11 +483,14 @@ def start_opcua(runtime: Runtime, project: Project) -> Closer:
 def _control(runtime: Runtime, method: str, user: str) -> str | None:
     """An OPC UA session's Run, Stop or Restart, as POST /api/plc/run|stop|restart does it (refused
     in FAULT but Restart), logged with the session's user; None when done, else why not."""
-    if runtime.state is State.FAULT and method != "Restart":
-        refused = f"cannot {method.lower()}: the PLC is in FAULT ({runtime.fault}); call Restart to leave it"
+    refused = f"cannot {method.lower()}: the PLC is in FAULT ({runtime.fault}); call Restart to leave it"
+    try:
+        if runtime.state is State.FAULT and method != "Restart":
+            raise RuntimeStateError(refused)
+        {"Run": runtime.start, "Stop": runtime.stop, "Restart": runtime.restart}[method]()
+    except RuntimeStateError:  # in FAULT, or gone into it meanwhile
         print(f"runtime: OPC UA: {user!r} called {method}: refused, {refused}", file=sys.stderr, flush=True)
         return refused
-    {"Run": runtime.start, "Stop": runtime.stop, "Restart": runtime.restart}[method]()
     print(f"runtime: OPC UA: {user!r} called {method}; the PLC is {runtime.state.value}", flush=True)
     return None
 

@@ -282,16 +282,17 @@ class Calls:
             if user is None or user.role is not UserRole.User:
                 raise ua.UaStatusCodeError(ua.StatusCodes.BadUserAccessDenied)
             self.next_id += 1
-            answer = self.pending[self.next_id] = self.loop.create_future()
+            call_id = self.next_id  # this call's, whatever others start while it waits
+            answer = self.pending[call_id] = self.loop.create_future()
             self.tags.sent += 1  # a batch as a write's line is: the runtime counts them alike
-            say(json.dumps({"call": name, "id": self.next_id, "user": user.name}))
+            say(json.dumps({"call": name, "id": call_id, "user": user.name}))
             self.tags.sent_area.write(SENT.pack(self.tags.sent))
             try:
                 refused = await asyncio.wait_for(answer, CALL_TIMEOUT_S)
             except TimeoutError:
                 raise ua.UaStatusCodeError(ua.StatusCodes.BadTimeout) from None
             finally:
-                self.pending.pop(self.next_id, None)
+                self.pending.pop(call_id, None)
             if refused is not None:
                 log.warning("opcua: %s refused: %s", name, refused)
                 raise ua.UaStatusCodeError(ua.StatusCodes.BadInvalidState)
