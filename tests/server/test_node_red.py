@@ -112,10 +112,13 @@ def test_node_red_runs_the_exported_flow_reads_the_bench_and_writes_a_setpoint(t
                 return struct.unpack(">f", struct.pack(">2H", *words))[0]
         return None
 
-    k1 = wait_for("Node-RED's first values", lambda: decoded("K1"), timeout=60)
+    def first() -> list[float] | None:  # each read node polls on its own: wait for both blocks
+        values = [decoded(name) for name in ("K1", "X", "ALPHA")]
+        return None if None in values else [v for v in values if v is not None]
+
+    k1, x, alpha = wait_for("Node-RED's first values", first, timeout=60)
     assert k1 == pytest.approx(-44.72136, rel=1e-6)  # Float32, high word first, zero-based `adr`
-    x, alpha = decoded("X"), decoded("ALPHA")
-    assert x is not None and abs(x) < 0.5 and alpha is not None and abs(alpha) < 0.5  # m, rad: balancing
+    assert abs(x) < 0.5 and abs(alpha) < 0.5  # m and rad of a cart balancing its rod
     with ModbusTcpClient("127.0.0.1", port=tags_port, timeout=5) as modbus:
         wait_for(
             "Node-RED's set-point in the program",
