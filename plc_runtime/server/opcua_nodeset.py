@@ -206,7 +206,7 @@ def _number(value: float) -> str:
 
 
 def nodeset(tags: Sequence[TagDef], units: Mapping[str, Engineering], name: str) -> str:
-    """The NodeSet2 XML of Objects/PLC for `tags`, with `units` by tag path (an array's by its node path)."""
+    """The NodeSet2 XML of Objects/PLC for `tags`, with `units` by tag path."""
     lines = [
         '<?xml version="1.0" encoding="utf-8"?>',
         '<UANodeSet xmlns="http://opcfoundation.org/UA/2011/03/UANodeSet.xsd" '
@@ -260,7 +260,7 @@ def nodeset(tags: Sequence[TagDef], units: Mapping[str, Engineering], name: str)
         folders_to(parent)
         data_type, _ = DATA_TYPES[variable.tags[0].type]
         access = 3 if variable.writable else 1  # CurrentRead, CurrentWrite (Part 3 8.57)
-        given = units.get(variable.tags[0].name) if not variable.array else units.get(variable.path)
+        given = units.get(variable.tags[0].name)  # an array: its first element's (a subrange is each one's)
         analog = (
             given is not None
             and data_type != "Boolean"

@@ -33,6 +33,7 @@ VAR
   arr : ARRAY[0..2] OF DINT;
   t : TON;
   run AT %QX0.0 : BOOL;
+  gates : ARRAY[1..2] OF INT(0..10);
 END_VAR
 END_PROGRAM
 """
@@ -113,6 +114,7 @@ async def browse(xml: str) -> dict[str, object]:
         "speed_range": await (await speed.get_child("EURange")).read_value(),
         "level_range": await (await level.get_child("EURange")).read_value(),
         "level_children": [(await n.read_browse_name()).Name for n in await level.get_children()],
+        "gates_range": await (await (await mixer.get_child(f"{ns}:GATES")).get_child("EURange")).read_value(),
         "arr_dims": await (await mixer.get_child(f"{ns}:ARR")).read_array_dimensions(),
         "et": await (
             await (await mixer.get_child(f"{ns}:T")).get_child(f"{ns}:ET")
@@ -123,7 +125,8 @@ async def browse(xml: str) -> dict[str, object]:
 def test_a_fresh_asyncua_server_imports_the_nodeset_and_browses_it(tmp_path):
     got = asyncio.run(browse(export(tmp_path)))
     assert got["plc"] == ["MIXER", "Restart", "Run", "Stop", "_PLC", "_TAGS", "_TASK"]
-    assert got["mixer"] == ["SPEED", "LEVEL", "ARR", "T", "RUN"]
+    assert got["mixer"] == ["SPEED", "LEVEL", "ARR", "T", "RUN", "GATES"]
+    assert got["gates_range"] == ua.Range(0.0, 10.0)  # an array of a subrange: the elements' range
     assert got["speed"] == (ua.VariantType.Float, f"ns={got['ns']};s=MIXER.SPEED")
     assert got["speed_type"] == ua.ObjectIds.AnalogItemType
     assert got["speed_eu"] == ua.EUInformation(
