@@ -73,6 +73,8 @@ VARIANTS: dict[str, ua.VariantType] = {
 }
 
 MAX_SESSIONS = 16  # sessions at a time (asyncua's 1000 is far beyond a bench's SCADA and clients)
+MAX_CONNECTIONS = 2 * MAX_SESSIONS  # TCP connections, with or without a session (asyncua's: 1000)
+ACTIVATION_S = 10.0  # a connection that has no activated session by then is closed (asyncua's: 30)
 MAX_MESSAGE_BYTES = 4 << 20  # the largest request or answer (asyncua's default: 100 MB)
 BUFFER_BYTES = 65535
 CALL_TIMEOUT_S = 10.0  # a method call the runtime has not answered by then: BadTimeout
@@ -376,6 +378,8 @@ async def serve(config: OpcUaProcessConfig, tags: SharedTags) -> None:
     )
     InternalSession.max_connections = MAX_SESSIONS
     await server.init()
+    server.iserver.max_connections = MAX_CONNECTIONS
+    server.iserver.max_pending_activation_seconds = ACTIVATION_S
     server.set_endpoint(f"opc.tcp://{config.host}:{config.port}/plclab/")
     server.set_server_name(f"plclab {config.name}")
     await server.set_application_uri(APP_URI)

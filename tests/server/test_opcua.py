@@ -7,6 +7,7 @@ import json
 import os
 import re
 import signal
+import socket
 import stat
 import subprocess
 import sys
@@ -270,12 +271,24 @@ def test_a_uasubscribe_process_is_told_each_new_count(classroom):
 
 
 def test_the_servers_limits_sessions_message_size_and_refused_log_ins(tmp_path):
-    """16 sessions at a time, the 17th refused; a request past 4 MB refused and the connection
-    closed, the server serving on; a run of refused log-ins logged once."""
+    """16 sessions at a time, the 17th refused; 32 connections, the 33rd closed; a request past
+    4 MB refused and the connection closed, the server serving on; a run of refused log-ins logged
+    once."""
     bench = Bench(tmp_path, CLASSROOM)
     try:
         answers, served = bench.client("sessions", "17", "ns=2;s=MAIN.SPEED")
         assert answers == ["ok"] * 16 + ["BadMaxConnectionsReached"] and served == "Float"
+        host, port = bench.url.removeprefix("opc.tcp://").split("/")[0].rsplit(":", 1)
+        idle = [socket.create_connection((host, int(port)), timeout=10) for _ in range(33)]
+        try:  # 32 connections without a session are kept (10 s, for a Hello and a session)
+            idle[32].settimeout(3)
+            assert idle[32].recv(1) == b""  # the 33rd is closed at once, not after those 10 s
+            idle[0].settimeout(0.5)
+            with pytest.raises(TimeoutError):
+                idle[0].recv(1)  # the first is still open
+        finally:
+            for connection in idle:
+                connection.close()
         assert bench.client("write-bytes", "ns=2;s=MAIN.SPEED", str(5 << 20)) == [
             "BadRequestTooLarge",
             "Float",
