@@ -25,11 +25,12 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 # The system programs the tests run (chromium) come first: tools/system-packages.sh installs them or
-# says how; tools/fuxa.sh installs FUXA (npm) into ~/.cache/plclab once. tools/pytest.sh runs the
-# suite in parallel, then the real-time tests alone.
+# says how; tools/fuxa.sh and tools/node-red.sh install FUXA and Node-RED (npm) into ~/.cache/plclab
+# once. tools/pytest.sh runs the suite in parallel, then the real-time tests alone.
 test: lint
 	@bash tools/system-packages.sh
 	@bash tools/fuxa.sh >/dev/null
+	@bash tools/node-red.sh >/dev/null
 	@bash tools/pytest.sh $(BIN)/python
 
 bench: $(STAMP)

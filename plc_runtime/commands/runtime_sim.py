@@ -16,6 +16,7 @@ import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
@@ -36,7 +37,7 @@ from plc_runtime.engine.events import (
     RetainProblems,
     RuntimeEvent,
 )
-from plc_runtime.engine.runtime import Runtime, State
+from plc_runtime.engine.runtime import Runtime, RuntimeStateError, State
 from plc_runtime.engine.watch import FileWatcher
 from plc_runtime.io.setup import CompiledProgram, lockstep, realtime
 from plc_runtime.lang.diagnostics import CompileError, format_diagnostic
@@ -628,14 +629,21 @@ def start_opcua(runtime: Runtime, project: Project) -> Closer:
     """The OPC UA server (docs/opcua.md): the tags as nodes, writes as the tag server's; the
     engineering API's token is its password. OSError when it cannot start."""
     from plc_runtime.server import api, opcua_tags
+    from plc_runtime.server.opcua_nodeset import CatalogueError, catalogue_path, read_catalogue
     from plc_runtime.server.tagmap import TagSettings
 
     if not opcua_tags.available():
         raise OSError("the OPC UA server needs the opcua extra: pip install 'plclab[opcua]'")
+    try:
+        catalogue = read_catalogue(catalogue_path(project.path))
+    except CatalogueError as err:
+        print(f"warning: {err}; the OPC UA nodes have no units from it", file=sys.stderr)
+        catalogue = {}
     config = project.opcua
     server = opcua_tags.OpcUaServer(
         TagSettings.of(project.tags), project.state, api.load_token(project.state).value, project.name,
         anonymous=config.anonymous, allow_none="None" in config.security, publish_s=config.publish_ms / 1000,
+        catalogue=catalogue, control=partial(_control, runtime),
     )  # fmt: skip
     host, port = server.start(config.host, config.port or 0)
     runtime.attach(server)
@@ -684,6 +692,21 @@ def start_mqtt(runtime: Runtime, project: Project) -> Closer:
              else f"JSON under plclab/{edge_node}/")  # fmt: skip
     print(f"runtime: MQTT publisher to {host}:{port}, {where}", flush=True)
     return server.stop
+
+
+def _control(runtime: Runtime, method: str, user: str) -> str | None:
+    """An OPC UA session's Run, Stop or Restart, as POST /api/plc/run|stop|restart does it (refused
+    in FAULT but Restart), logged with the session's user; None when done, else why not."""
+    refused = f"cannot {method.lower()}: the PLC is in FAULT ({runtime.fault}); call Restart to leave it"
+    try:
+        if runtime.state is State.FAULT and method != "Restart":
+            raise RuntimeStateError(refused)
+        {"Run": runtime.start, "Stop": runtime.stop, "Restart": runtime.restart}[method]()
+    except RuntimeStateError:  # in FAULT, or gone into it meanwhile
+        print(f"runtime: OPC UA: {user!r} called {method}: refused, {refused}", file=sys.stderr, flush=True)
+        return refused
+    print(f"runtime: OPC UA: {user!r} called {method}; the PLC is {runtime.state.value}", flush=True)
+    return None
 
 
 def start_api(runtime: Runtime, project: Project) -> Closer:
