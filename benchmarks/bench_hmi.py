@@ -15,7 +15,17 @@ poll) and this script, which plays the browsers with the `websockets` client.
    phases' (scipy): a change is measured when p < 0.05, the machine's own variation between phases
    of one kind being the yardstick.
 
+3. Scale (`--tags 5000 --clients 20`): a generated project (benchmarks/plant_scale.py) whose 5,000
+   variables all change every scan, polled at 10 Hz, 24 h of 10 Hz history for its 8 trend pens
+   written into the HMI's historian before it starts, and CLIENTS - 1 WebSocket clients plus one
+   real chromium (Debian's /usr/bin/chromium through Playwright) on the tag table. Printed: the
+   set-point write -> every WebSocket client latency p50/p95 (each client times each change), the
+   HMI process's CPU, the bytes per client per second, and from the page: rows in the DOM, the
+   time to show the table, to filter it, frame intervals while scrolling and while values change
+   (p95, and long tasks over 50 ms), and the 24 h trend of 8 pens from the click to drawn.
+
 Run: .venv/bin/python benchmarks/bench_hmi.py [--changes 200] [--phase-s 10] [--rounds 6]
+     .venv/bin/python benchmarks/bench_hmi.py --tags 5000 --clients 20 [--seconds 30] [--profile FILE]
 """
 
 from __future__ import annotations
@@ -23,13 +33,16 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import os
 import random
+import re
 import socket
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -39,6 +52,9 @@ from pymodbus.client import AsyncModbusTcpClient
 from scipy.stats import mannwhitneyu
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "benchmarks"))
+import plant_scale  # noqa: E402  (the generator beside this script)
+
 PROGRAM = """PROGRAM MAIN
 VAR
     IN_V : DINT;
@@ -153,7 +169,16 @@ def main() -> None:
     parser.add_argument("--changes", type=int, default=200)
     parser.add_argument("--phase-s", type=float, default=10.0)
     parser.add_argument("--rounds", type=int, default=6)
+    parser.add_argument("--tags", type=int, default=0, help="scale mode: a generated project of N tags")
+    parser.add_argument("--clients", type=int, default=CLIENTS, help="scale mode: WebSocket clients")
+    parser.add_argument("--seconds", type=float, default=30.0, help="scale mode: the measured phase")
+    parser.add_argument("--history-hz", type=int, default=10, help="scale mode: the 24 h prefill's rate")
+    parser.add_argument("--no-browser", action="store_true", help="scale mode: WebSocket clients only")
+    parser.add_argument("--profile", type=Path, help="scale mode: run the HMI under cProfile, stats here")
     args = parser.parse_args()
+    if args.tags:
+        scale(args)
+        return
     tags_port, api_port, hmi_port = free_port(), free_port(), free_port()
     procs: list[subprocess.Popen] = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -263,6 +288,268 @@ def report(results: dict) -> None:
         )
         verdict = "a measurable change" if test.pvalue < 0.05 else "no measurable change"
         print(f"PLC p99 lateness, {CLIENTS} clients against 0: Mann-Whitney p = {test.pvalue:.2f}, {verdict}")
+
+
+# ---- scale mode ------------------------------------------------------------------------------------
+
+
+def prefill_history(data: Path, pens: list[str], hz: int, now_ms: int) -> float:
+    """24 h of `hz` samples for each pen, written as the HMI's own flushes write them; seconds taken."""
+    from hmi_web.historian import SqliteStore
+    from hmi_web.store import private_dir
+
+    private_dir(data)
+    store = SqliteStore(data / "history.sqlite", 25.0)
+    t0 = time.perf_counter()
+    step = 1000 // hz
+    start = now_ms - 86_400_000
+    for hour in range(24):
+        first = start + hour * 3_600_000
+        pending = [
+            (name, t, 50.0 + 40.0 * math.sin((t / 600_000.0) + i) + random.random())
+            for t in range(first, first + 3_600_000, step)
+            for i, name in enumerate(pens)
+        ]
+        store.write(pending, first + 3_600_000)
+    store.close()
+    return time.perf_counter() - t0
+
+
+class ScaleClients:
+    """CLIENTS WebSocket clients on their own loop in a thread, each timing each set-point change."""
+
+    def __init__(self, url: str, cookie: str, clients: int) -> None:
+        self.url, self.cookie, self.clients = url.replace("http", "ws") + "/ws", cookie, clients
+        self.pattern = re.compile(r'"SP_01":\{"v":(-?[0-9.e+]+)')
+        self.sent: dict[float, float] = {}  # value -> perf_counter at the write
+        self.latency_ms: list[float] = []
+        self.bytes = [0] * clients
+        self.messages = [0] * clients
+        self.stop = threading.Event()
+        self.ready = threading.Event()
+        self.thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
+
+    async def _run(self) -> None:
+        tasks = [asyncio.create_task(self._client(i)) for i in range(self.clients)]
+        await asyncio.gather(*tasks)
+
+    async def _client(self, i: int) -> None:
+        async with websockets.connect(
+            self.url, additional_headers={"Cookie": self.cookie}, max_size=None
+        ) as ws:
+            await ws.recv()  # the snapshot
+            if i == self.clients - 1:
+                self.ready.set()
+            seen: set[float] = set()
+            while not self.stop.is_set():
+                try:
+                    text = await asyncio.wait_for(ws.recv(), 1.0)
+                except TimeoutError:
+                    continue
+                now = time.perf_counter()
+                self.bytes[i] += len(text)
+                self.messages[i] += 1
+                match = self.pattern.search(text)
+                if match:
+                    value = float(match.group(1))
+                    if value in self.sent and value not in seen:
+                        seen.add(value)
+                        self.latency_ms.append((now - self.sent[value]) * 1000)
+
+
+async def write_setpoints(tags_port: int, address: int, changes: int, clients: ScaleClients) -> None:
+    modbus = AsyncModbusTcpClient("127.0.0.1", port=tags_port, timeout=2, retries=0)
+    await modbus.connect()
+    for value in range(1, changes + 1):
+        await asyncio.sleep(0.2 + random.random() * 0.1)
+        words = modbus.convert_to_registers(float(value), modbus.DATATYPE.FLOAT32)
+        clients.sent[float(value)] = time.perf_counter()
+        await modbus.write_registers(address, words)
+    modbus.close()
+
+
+PAGE_PROBE = """async ([filter, selector]) => {
+  const wrap = document.querySelector('#screen-tags .tags-table-wrap');
+  const frames = async (ms, step) => {
+    const gaps = []; let last = performance.now(); const end = last + ms;
+    while (performance.now() < end) {
+      await new Promise(requestAnimationFrame);
+      const now = performance.now(); gaps.push(now - last); last = now;
+      if (step) step();
+    }
+    gaps.sort((a, b) => a - b);
+    return { p95: gaps[Math.floor(gaps.length * 0.95)], max: gaps[gaps.length - 1], n: gaps.length };
+  };
+  const longTasks = [];
+  new PerformanceObserver((l) => longTasks.push(...l.getEntries().map((e) => e.duration)))
+    .observe({ type: 'longtask' });
+  const out = { rows: document.querySelectorAll('#screen-tags tbody tr').length };
+  out.live = await frames(3000, null);
+  out.liveLong = longTasks.splice(0).length;
+  let dir = 1;
+  out.scroll = await frames(3000, () => {
+    wrap.scrollTop += dir * 400;
+    if (wrap.scrollTop + wrap.clientHeight >= wrap.scrollHeight - 1 || wrap.scrollTop <= 0) dir = -dir;
+  });
+  out.scrollLong = longTasks.splice(0);
+  out.rowsScrolled = document.querySelectorAll('#screen-tags tbody tr').length;
+  const input = document.querySelector('#tag-filter');
+  const t0 = performance.now();
+  input.value = filter; input.dispatchEvent(new Event('input'));
+  await new Promise(requestAnimationFrame);
+  out.filterMs = performance.now() - t0;
+  out.filterCount = document.querySelector(selector).textContent;
+  input.value = ''; input.dispatchEvent(new Event('input'));
+  return out;
+}"""
+
+
+def measure_page(url: str, pens: list[str]) -> dict:
+    """One chromium on the tag table and the trend screen; figures measured inside the page."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=["--no-sandbox"], headless=True)
+        page = browser.new_page(viewport={"width": 1440, "height": 900})
+        page.goto(url)
+        page.fill("#login-user", "admin")
+        page.fill("#login-pass", PASSWORD)
+        page.click("#login-form button[type=submit]")
+        page.wait_for_function("document.querySelector('#st-link b').textContent === 'connected'")
+        t0 = time.perf_counter()
+        page.click("a[data-screen=tags]")
+        page.wait_for_selector('#screen-tags tr[data-tag="A01_FT_0000"] td.q-good')
+        out = {"table_ms": (time.perf_counter() - t0) * 1000}
+        out |= page.evaluate(PAGE_PROBE, ["a03_tt", "#screen-tags .tags-tools .dim"])
+        page.click("a[data-screen=trends]")
+        page.wait_for_selector("#trend-chart .u-over")
+        page.evaluate(
+            """(pens) => { for (const box of document.querySelectorAll('#trend-pens input'))
+                 if (pens.includes(box.value) !== box.checked) box.click(); }""",
+            pens,
+        )
+        page.wait_for_function(
+            f"document.querySelectorAll('#trend-chart .u-series').length === {len(pens) + 1}"
+        )
+        page.wait_for_timeout(500)
+        t0 = time.perf_counter()
+        page.select_option("#trend-window", str(24 * 3600))
+        page.wait_for_function("document.querySelector('#trend-chart').dataset.span >= 86000000")
+        out["trend_ms"] = (time.perf_counter() - t0) * 1000
+        out["trend_points"] = int(page.get_attribute("#trend-chart", "data-points") or 0)
+        browser.close()
+    return out
+
+
+def scale(args: argparse.Namespace) -> None:
+    tags_port, api_port, hmi_port = free_port(), free_port(), free_port()
+    procs: list[subprocess.Popen] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp_path = Path(tmp)
+        made = plant_scale.write(tmp_path, args.tags, tags_port, api_port)
+        env = {k: v for k, v in os.environ.items() if not k.startswith("PLCLAB_")}
+        env |= {"PLCLAB_HMI_ADMIN_PASSWORD": PASSWORD, "PLCLAB_HMI_DATA": str(tmp_path / "hmi")}
+        plclab = [sys.executable, "-m", "plc_runtime.cli"]
+        fill_s = prefill_history(tmp_path / "hmi", made.pens, args.history_hz, int(time.time() * 1000))
+        print(f"prefilled 24 h x {len(made.pens)} pens at {args.history_hz} Hz in {fill_s:.1f} s", flush=True)
+        try:
+            runtime = subprocess.Popen(
+                [*plclab, "runtime", "--project", str(made.project)],
+                cwd=REPO,
+                env=env,
+                stdout=subprocess.DEVNULL,
+            )
+            procs.append(runtime)
+            wait_port(api_port, runtime, timeout=120)
+            api_url = f"http://127.0.0.1:{api_port}"
+            token_file = made.project.with_suffix(".state") / "api.token"
+            tag_list = httpx.get(f"{api_url}/api/tags", timeout=30).json()["tags"]
+            address = {t["name"]: t["address"] for t in tag_list}
+            profile = ["-m", "cProfile", "-o", str(args.profile)] if args.profile else []
+            hmi_cmd = [
+                sys.executable,
+                *profile,
+                "-m",
+                "plc_runtime.cli",
+                "hmi",
+                "--plc",
+                f"127.0.0.1:{tags_port}",
+            ]
+            hmi = subprocess.Popen(
+                [
+                    *hmi_cmd,
+                    *("--api", api_url, "--api-token-file", str(token_file), "--port", str(hmi_port)),
+                    *("--config", str(made.hmi_config)),
+                ],
+                cwd=REPO,
+                env=env,
+                stdout=subprocess.DEVNULL,
+            )
+            procs.append(hmi)
+            wait_port(hmi_port, hmi, timeout=60)
+            hmi_url = f"http://127.0.0.1:{hmi_port}"
+            time.sleep(2.0)
+            cookie = asyncio.run(_cookie(hmi_url))
+            browser = 0 if args.no_browser else 1
+            clients = ScaleClients(hmi_url, cookie, args.clients - browser)
+            clients.thread.start()
+            clients.ready.wait(60)
+            page: dict = {}
+            if browser:
+                pager = threading.Thread(target=lambda: page.update(measure_page(hmi_url, made.pens)))
+                pager.start()
+            cpu0, t0 = cpu_seconds(hmi.pid), time.monotonic()
+            own0, plc0 = cpu_seconds(os.getpid()), cpu_seconds(runtime.pid)
+            bytes0, messages0 = sum(clients.bytes), sum(clients.messages)
+            changes = int(args.seconds / 0.25)
+            asyncio.run(write_setpoints(tags_port, address["SP_01"], changes, clients))
+            cpu1, t1 = cpu_seconds(hmi.pid), time.monotonic()
+            own1, plc1 = cpu_seconds(os.getpid()), cpu_seconds(runtime.pid)
+            bytes1, messages1, load = sum(clients.bytes), sum(clients.messages), os.getloadavg()[0]
+            if browser:
+                pager.join()
+            clients.stop.set()
+            clients.thread.join(10)
+        finally:
+            for proc in procs[::-1]:
+                proc.send_signal(2) if proc is procs[-1] and args.profile else proc.terminate()
+                proc.wait(30)
+    lat = sorted(clients.latency_ms)
+    q = statistics.quantiles(lat, n=100) if len(lat) > 2 else [float("nan")] * 99
+    print(
+        f"{args.tags} tags at 10 Hz, {args.clients} clients ({clients.clients} WebSocket + "
+        f"{browser} chromium), {t1 - t0:.0f} s, load average {load:.1f}"
+    )
+    print(
+        f"set-point -> WebSocket client: {len(lat)} deliveries of {changes} changes, p50 {q[49]:.0f} ms, "
+        f"p95 {q[94]:.0f} ms, max {max(lat, default=float('nan')):.0f} ms"
+    )
+    print(
+        f"HMI CPU {100 * (cpu1 - cpu0) / (t1 - t0):.0f} % of one core; "
+        f"{(bytes1 - bytes0) / (t1 - t0) / max(1, clients.clients) / 1e6:.2f} MB/s and "
+        f"{(messages1 - messages0) / (t1 - t0) / max(1, clients.clients):.1f} messages/s per client; "
+        f"the runtime {100 * (plc1 - plc0) / (t1 - t0):.0f} %, "
+        f"this script {100 * (own1 - own0) / (t1 - t0):.0f} %"
+    )
+    if page:
+        print(
+            f"page: {page['rows']} rows in the DOM ({page['rowsScrolled']} after scrolling), table shown in "
+            f"{page['table_ms']:.0f} ms, filter ({page['filterCount']}) in {page['filterMs']:.0f} ms"
+        )
+        print(
+            f"frames p95/max: {page['live']['p95']:.0f}/{page['live']['max']:.0f} ms live "
+            f"({page['liveLong']} long tasks), {page['scroll']['p95']:.0f}/{page['scroll']['max']:.0f} ms "
+            f"scrolling ({len(page['scrollLong'])} long tasks)"
+        )
+        print(
+            f"trend 24 h x {len(made.pens)} pens: drawn in {page['trend_ms']:.0f} ms, "
+            f"{page['trend_points']} points"
+        )
+
+
+async def _cookie(url: str) -> str:
+    async with httpx.AsyncClient(base_url=url) as http:
+        return await session_cookie(http)
 
 
 if __name__ == "__main__":

@@ -158,6 +158,9 @@ def serve(args: argparse.Namespace, config, plc: HostPort, plant: HostPort | Non
             limit_concurrency=config.max_connections,
             timeout_keep_alive=config.keep_alive_s,
             http=IdleLimitedH11,
+            # Compressing each client's copy of every batch would cost a core at plant scale (5,000
+            # tags at 10 Hz to 20 clients); the messages go out as the one shared encoding instead.
+            ws_per_message_deflate=False,
         )
     except SystemExit:
         print(f"plclab hmi: cannot listen on {args.host}:{args.port}", file=sys.stderr)

@@ -156,13 +156,14 @@ class DevicePoller:
         deadline = time.monotonic()
         while not self.stopped:
             changed: list[Tag] = []
+            seen = now_ms()  # the cycle's time: a change carries it, so one batch shares one time
             for block in list(self.db.blocks.get(self.name, ())):
                 words = await self._read(block)
                 # The link is up once the device answered, not at the TCP connect: the kernel accepts
                 # connections for a frozen (SIGSTOPped) process whose reads then time out. Before
                 # its first value is stored, so a tag seen with a value can be written.
                 self.connected = self.known = True
-                changed += self.db.update(block, words, now_ms())
+                changed += self.db.update(block, words, now_ms(), seen)
             self.connected = self.known = True  # a device with no blocks answers the connect only
             self.listener(self.name, changed)
             deadline += period

@@ -2,14 +2,16 @@
 
 Everything runs on one asyncio loop. After each poll cycle of a device the poller calls
 `on_poll`, which records the trended tags, evaluates the alarms and hands the changes to every
-subscribed WebSocket client (coalesced per client, so a slow browser gets the latest values, not a
-backlog). The HTTP routes (hmi_web/routes/) only read this state and call its write paths.
+subscribed WebSocket client as one batch, encoded once for all of them (merged per client when a
+client falls behind, so a slow browser gets the latest values, not a backlog). The HTTP routes
+(hmi_web/routes/) only read this state and call its write paths.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
 from collections.abc import Coroutine
 from dataclasses import dataclass, field
@@ -35,6 +37,7 @@ STATUS_PERIOD_S = 1.0
 FLUSH_PERIOD_S = 1.0
 STOP_TIMEOUT_S = 3.0
 PLC_STATES = {0: "STOP", 1: "RUN", 2: "FAULT"}
+MAX_BATCHES = 8  # a client further behind has its pending batches merged
 
 
 @dataclass(frozen=True)
@@ -48,27 +51,72 @@ class Settings:
     api_token_file: Path | None = None  # the runtime's API token (PLCLAB_API_TOKEN overrides it)
 
 
+def encode(message: dict[str, Any]) -> str:
+    """A WebSocket message as text, spelled as Starlette's send_json spells it."""
+    return json.dumps(message, ensure_ascii=False, separators=(",", ":"))
+
+
+@dataclass(eq=False)
+class Batch:
+    """One poll's changed tags, encoded at most once however many clients send it.
+
+    The message names the good quality and the time of the poll once; a tag is sent as its value
+    alone when it has both, and with its own `q` and `t` otherwise (stale, lost, or an earlier
+    poll's in a merged batch): half the bytes of every tag spelled out."""
+
+    tags: dict[str, dict[str, Any]]
+    t: int
+    _text: str | None = None
+
+    def text(self) -> str:
+        if self._text is None:
+            t, good = self.t, str(Quality.GOOD)
+            tags = {
+                name: {"v": s["v"]} if s["t"] == t and s["q"] == good else s for name, s in self.tags.items()
+            }
+            self._text = encode({"type": "tags", "q": good, "t": t, "tags": tags})
+        return self._text
+
+
 @dataclass(eq=False)
 class Subscriber:
-    """One WebSocket client's pending updates."""
+    """One WebSocket client's pending updates: the batches it has not sent yet, shared with the
+    other clients. A client that keeps up sends each batch's one encoding; one that falls behind
+    sends its pending batches merged into one message (the latest value of every tag that changed),
+    and never holds more than MAX_BATCHES of them."""
 
-    tags: dict[str, dict[str, Any]] = field(default_factory=dict)
+    batches: list[Batch] = field(default_factory=list)
     alarms: list[dict[str, Any]] | None = None
     plc: dict[str, Any] | None = None
     event: asyncio.Event = field(default_factory=asyncio.Event)
 
-    def take(self) -> list[dict[str, Any]]:
-        messages: list[dict[str, Any]] = []
-        if self.tags:
-            messages.append({"type": "tags", "tags": self.tags})
-            self.tags = {}
+    def push(self, batch: Batch) -> None:
+        self.batches.append(batch)
+        if len(self.batches) > MAX_BATCHES:
+            self.batches = [merged(self.batches)]
+        self.event.set()
+
+    def take(self) -> list[str]:
+        messages: list[str] = []
+        if self.batches:
+            batch = self.batches[0] if len(self.batches) == 1 else merged(self.batches)
+            messages.append(batch.text())
+            self.batches = []
         if self.alarms is not None:
-            messages.append({"type": "alarms", "alarms": self.alarms})
+            messages.append(encode({"type": "alarms", "alarms": self.alarms}))
             self.alarms = None
         if self.plc is not None:
-            messages.append({"type": "plc", "plc": self.plc})
+            messages.append(encode({"type": "plc", "plc": self.plc}))
             self.plc = None
         return messages
+
+
+def merged(batches: list[Batch]) -> Batch:
+    """The batches as one, oldest first, so each tag keeps its latest state."""
+    tags: dict[str, dict[str, Any]] = {}
+    for batch in batches:
+        tags.update(batch.tags)
+    return Batch(tags, batches[-1].t)
 
 
 class Hmi:
@@ -224,10 +272,9 @@ class Hmi:
         if self.alarms.evaluate(self.db, links, now):
             self.publish_alarms()
         if changed:
-            update = {t.name: t.state() for t in changed}
+            batch = Batch({t.name: t.state() for t in changed}, max(t.time_ms for t in changed))
             for sub in self.subscribers:
-                sub.tags.update(update)
-                sub.event.set()
+                sub.push(batch)
         if device == "plc":
             self._publish_plc()
 

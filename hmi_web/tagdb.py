@@ -12,7 +12,7 @@ import io
 import json
 import math
 import struct
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -130,10 +130,11 @@ class Tag:
 
     def scaled(self, raw: bool | int | float) -> bool | int | float:
         d = self.display
-        if isinstance(raw, bool) or (d.scale == 1.0 and d.offset == 0.0):
+        if isinstance(raw, bool):
             return raw
-        value = raw * d.scale + d.offset
-        # A REAL carries about 7 significant digits; more after scaling would only be noise.
+        value = raw if d.scale == 1.0 and d.offset == 0.0 else raw * d.scale + d.offset
+        # A REAL carries about 7 significant digits; more, from its binary32 bits widened or from
+        # scaling, would only be noise (and a third of every message's bytes).
         return float(f"{value:.7g}") if self.defn.type == "REAL" else value
 
     def state(self) -> dict[str, Any]:
@@ -196,11 +197,37 @@ class ReadBlock:
     count: int
     tags: list[Tag]
     last_ok_ms: int = 0
+    _decode: Callable[[Sequence[int]], Sequence[bool | int | float]] | None = field(default=None, repr=False)
 
     def values(self, words: Sequence[int] | Sequence[bool]) -> Iterable[tuple[Tag, bool | int | float]]:
+        if self.table in BIT_TABLES:
+            for tag in self.tags:
+                yield tag, bool(words[tag.defn.address - self.start])
+            return
+        decode = self._decode or self._compile()
+        for tag, value in zip(self.tags, decode(words), strict=True):
+            yield tag, tag.scaled(max(-128, min(127, value)) if tag.defn.type == "SINT" else value)
+
+    def _compile(self) -> Callable[[Sequence[int]], Sequence[bool | int | float]]:
+        """The block's words decoded in one struct call (its tags' formats, pad bytes between them):
+        5,000 tags decoded one call each cost more than the rest of a poll cycle. Overlapping tags
+        or reversed words are decoded tag by tag."""
+        parts, at = [">"], self.start
         for tag in self.tags:
-            offset = tag.defn.address - self.start
-            yield tag, tag.scaled(tag.defn.decode(words[offset : offset + tag.defn.registers]))
+            if tag.defn.address < at or tag.defn.low_first:
+                self._decode = self._per_tag
+                return self._decode
+            parts.append(f"{2 * (tag.defn.address - at)}x{ENCODINGS[tag.defn.type][1]}")
+            at = tag.defn.address + tag.defn.registers
+        parts.append(f"{2 * (self.start + self.count - at)}x")
+        layout, words_format = struct.Struct("".join(parts)), f">{self.count}H"
+        self._decode = lambda words: layout.unpack(struct.pack(words_format, *words[: self.count]))
+        return self._decode
+
+    def _per_tag(self, words: Sequence[int]) -> list[bool | int | float]:
+        return [
+            tag.defn.decode(words[tag.defn.address - self.start :][: tag.defn.registers]) for tag in self.tags
+        ]
 
 
 def make_blocks(tags: Sequence[Tag], max_gap: int) -> list[ReadBlock]:
@@ -356,13 +383,17 @@ class TagDB:
     def get(self, name: str) -> Tag | None:
         return self.tags.get(name.upper())
 
-    def update(self, block: ReadBlock, words: Sequence[int] | Sequence[bool], now_ms: int) -> list[Tag]:
-        """A successful read of a block: the tags whose value or quality changed."""
+    def update(
+        self, block: ReadBlock, words: Sequence[int] | Sequence[bool], now_ms: int, seen_ms: int | None = None
+    ) -> list[Tag]:
+        """A successful read of a block at now_ms: the tags whose value or quality changed, stamped
+        seen_ms (the poll cycle's time, one for all its blocks; now_ms without it)."""
         block.last_ok_ms = now_ms
+        seen = now_ms if seen_ms is None else seen_ms
         changed = []
         for tag, value in block.values(words):
             if value != tag.value or tag.quality is not Quality.GOOD or type(value) is not type(tag.value):
-                tag.value, tag.quality, tag.time_ms = value, Quality.GOOD, now_ms
+                tag.value, tag.quality, tag.time_ms = value, Quality.GOOD, seen
                 changed.append(tag)
         return changed
 

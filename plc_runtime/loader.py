@@ -179,6 +179,7 @@ class Instance:
         self.watchdog = app.compiled.watchdog
         project, ns = app.project, app.compiled.namespace
         self.programs: dict[str, Any] = {}
+        self._roots: dict[str, tuple[Any, Var, Type] | _ProgramType] | None = None
         self.program_types: dict[str, PouInfo] = {}
         self.program_tasks: dict[str, str | None] = {}
         if configuration is not None:
@@ -205,6 +206,7 @@ class Instance:
 
     def add_program(self, name: str, pou: PouInfo, task: str | None) -> None:
         self.programs[name] = self.app.compiled.pou_class(pou.name)(self.clock, self.globals)
+        self._roots = None
         self.program_types[name] = pou
         self.program_tasks[name] = task
 
@@ -236,7 +238,16 @@ class Instance:
     # ---- variables by dotted name -------------------------------------------------------------
 
     def roots(self) -> dict[str, tuple[Any, Var, Type] | _ProgramType]:
-        """Top-level names: globals, then program instances (or the program's own variables)."""
+        """Top-level names: globals, then program instances (or the program's own variables).
+
+        Made once per set of programs: the tag server resolves every exported variable by name at
+        a deploy, and a rebuild per name made that quadratic (a 5,000-variable program's first
+        scan stalled past its watchdog)."""
+        if self._roots is None:
+            self._roots = self._make_roots()
+        return self._roots
+
+    def _make_roots(self) -> dict[str, tuple[Any, Var, Type] | _ProgramType]:
         roots: dict[str, tuple[Any, Var, Type] | _ProgramType] = {}
         for v in self.globals_vars.values():
             roots[v.name] = (self.globals, v, v.type)

@@ -1,4 +1,4 @@
-"""The WebSocket /ws: a snapshot, then each client's coalesced updates, while its session lasts."""
+"""The WebSocket /ws: a snapshot, then the batches of changes (hmi_web.service), while its session lasts."""
 
 from __future__ import annotations
 
@@ -36,8 +36,8 @@ async def ws(websocket: WebSocket, hmi: HmiDep, users: UsersDep) -> None:
                 await websocket.close(code=WS_UNAUTHORIZED, reason="the session ended")
                 return
             sub.event.clear()
-            for message in sub.take():
-                await websocket.send_json(message)
+            for text in sub.take():
+                await websocket.send_text(text)
     except (WebSocketDisconnect, RuntimeError, OSError):
         pass
     finally:

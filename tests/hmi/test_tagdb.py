@@ -121,3 +121,35 @@ def test_config_mistakes_name_the_key():
         parse_config({"alarms": [{"name": "A", "tag": "X"}]}, "hmi.toml")
     with pytest.raises(HmiConfigError, match=r"\[display.\"X\"\]: `scale` has the wrong type"):
         parse_config({"display": {"X": {"scale": "big"}}}, "hmi.toml")
+
+
+def test_a_block_decodes_each_tag_as_the_tag_alone_does():
+    """One struct for a whole block (gaps read through, every type), and the tag-by-tag path for a
+    block that one struct cannot describe (reversed words, two tags on the same registers)."""
+    import random
+    import struct
+
+    kinds = ["SINT", "INT", "UINT", "DINT", "UDINT", "LINT", "REAL", "LREAL", "TIME", "WORD"]
+    for low_first, overlap in ((False, False), (True, False), (False, True)):
+        defs, address = [], 0
+        for i, kind in enumerate(kinds * 3):
+            size = 4 if kind in ("LINT", "LREAL") else 2 if kind in ("DINT", "UDINT", "REAL", "TIME") else 1
+            defs.append(DeviceTag(f"T{i}", kind, "ro", "holding_register", address, size, low_first))
+            address += size + (i % 3)  # gaps of 0..2 registers
+        if overlap:
+            defs.append(DeviceTag("ALIAS", "UINT", "ro", "holding_register", defs[3].address, 1))
+        db = TagDB()
+        db.set_device("plc", defs, {}, 4)
+        (block,) = db.blocks["plc"]
+        rng = random.Random(7)
+        words = [rng.randrange(0x4000) for _ in range(block.count)]
+        got = {t.name: v for t, v in block.values(words)}
+        for t in block.tags:
+            alone = t.defn.decode(words[t.defn.address - block.start :][: t.defn.registers])
+            assert got[t.name] == t.scaled(alone), (low_first, overlap, t.name)
+    # a REAL reads with its 7 significant digits, not the binary32 bits widened to a double
+    real = DeviceTag("R", "REAL", "ro", "holding_register", 0, 2)
+    db = TagDB()
+    db.set_device("plc", [real], {}, 0)
+    (tag,) = db.update(db.blocks["plc"][0], list(struct.unpack(">2H", struct.pack(">f", 0.1))), 1, 2)
+    assert tag.value == 0.1 and tag.time_ms == 2  # stamped with the cycle's time

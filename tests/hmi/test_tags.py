@@ -114,7 +114,7 @@ def test_websocket_sends_a_snapshot_then_only_changes(hmi_client):
             message = ws.receive_json()
             if message["type"] == "tags":
                 assert "MAXIMUM" not in message["tags"]  # a constant never changes
-                seen |= message["tags"]
+                seen |= states(message)
         assert seen["SETPOINTBASE"]["v"] == -2.0 and seen["SETPOINTBASE"]["q"] == "good"
         assert seen["SETPOINTBASE"]["t"] > snapshot["tags"]["SETPOINTBASE"]["t"]
 
@@ -139,7 +139,12 @@ def until_quality(ws, name: str, quality: str, timeout: float = 10.0) -> dict:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         message = ws.receive_json()
-        state = message.get("tags", {}).get(name)
+        state = states(message).get(name) if message["type"] == "tags" else None
         if state is not None and state["q"] == quality:
             return state
     raise AssertionError(f"{name} never became {quality}")
+
+
+def states(message: dict) -> dict[str, dict]:
+    """A tags message's {name: {v, q, t}}: a tag sent as {v} alone has the message's q and t."""
+    return {name: {"q": message["q"], "t": message["t"], **s} for name, s in message["tags"].items()}

@@ -139,3 +139,20 @@ def test_coils_pack_truthiness_with_gaps_as_zero():
     plc.instance.write("LAMP", False)
     image.publish(plc.view)
     assert image.read(Table.COIL, 0, 4) == [False] * 4
+
+
+def test_resolving_every_variable_of_a_large_program_walks_its_names_once(monkeypatch):
+    """The tag image makes a getter per exported variable at each deploy; the program's top-level
+    names are gathered once for all of them, not once per variable (quadratic: a 5,000-variable
+    program's first scan stalled past its watchdog)."""
+    from plc_runtime.loader import Instance, load_sources
+
+    names = [f"V{i}" for i in range(2000)]
+    decls = "\n".join(f"    {n} : REAL;" for n in names)
+    instance = load_sources({"big.st": f"PROGRAM P\nVAR\n{decls}\nEND_VAR\nEND_PROGRAM\n"}).instantiate()
+    made = []
+    original = Instance._make_roots
+    monkeypatch.setattr(Instance, "_make_roots", lambda self: made.append(1) or original(self))
+    getters = [instance.getter(n) for n in names]
+    assert [g() for g in getters[:3]] == [0.0, 0.0, 0.0]
+    assert len(made) <= 1

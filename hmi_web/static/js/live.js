@@ -50,10 +50,17 @@ function handle(msg) {
       emit("alarms", state.alarms);
       emit("plc", state.plc);
       break;
-    case "tags":
-      for (const [name, s] of Object.entries(msg.tags)) state.tags.set(name, s);
-      emit("tags", new Set(Object.keys(msg.tags)));
+    case "tags": {
+      // a tag with the message's quality and time is sent as { v } alone
+      const names = new Set();
+      for (const name in msg.tags) {
+        const s = msg.tags[name];
+        state.tags.set(name, { v: s.v, q: s.q ?? msg.q, t: s.t ?? msg.t });
+        names.add(name);
+      }
+      emit("tags", names);
       break;
+    }
     case "alarms":
       state.alarms = msg.alarms;
       emit("alarms", state.alarms);
