@@ -16,7 +16,7 @@ import threading
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 from hmi_web.config import Config
 from hmi_web.store import open_db
@@ -26,6 +26,44 @@ CREATE TABLE IF NOT EXISTS tags (id INTEGER PRIMARY KEY, name TEXT UNIQUE NOT NU
 CREATE TABLE IF NOT EXISTS samples (
     tag INTEGER NOT NULL, t INTEGER NOT NULL, v REAL, PRIMARY KEY (tag, t)
 ) WITHOUT ROWID;
+"""
+# Per tag and EXTREMES_MS of time from b, the samples with the least and the greatest value (the
+# first sample, value null, while the span has no good value): a trend of 24 h reads 17,280 of
+# these per tag instead of 864,000 samples at 10 Hz.
+EXTREMES = """
+CREATE TABLE IF NOT EXISTS extremes (
+    tag INTEGER NOT NULL, b INTEGER NOT NULL, tmin INTEGER NOT NULL, vmin REAL,
+    tmax INTEGER NOT NULL, vmax REAL, PRIMARY KEY (tag, b)
+) WITHOUT ROWID;
+"""
+EXTREMES_MS = 5_000
+# A span's extremes merged with those already stored (the span's samples come in several flushes).
+MERGE_EXTREMES = """
+INSERT INTO extremes (tag, b, tmin, vmin, tmax, vmax) VALUES (?, ?, ?, ?, ?, ?)
+ON CONFLICT (tag, b) DO UPDATE SET
+    tmin = CASE WHEN excluded.vmin < vmin OR (vmin IS NULL AND excluded.vmin IS NOT NULL)
+        THEN excluded.tmin ELSE tmin END,
+    vmin = CASE WHEN excluded.vmin < vmin OR vmin IS NULL THEN coalesce(excluded.vmin, vmin) ELSE vmin END,
+    tmax = CASE WHEN excluded.vmax > vmax OR (vmax IS NULL AND excluded.vmax IS NOT NULL)
+        THEN excluded.tmax ELSE tmax END,
+    vmax = CASE WHEN excluded.vmax > vmax OR vmax IS NULL THEN coalesce(excluded.vmax, vmax) ELSE vmax END
+"""
+# The extremes of a store made before the table: once, when the table is new.
+FILL_EXTREMES = f"""
+INSERT OR IGNORE INTO extremes (tag, b, tmin, vmin, tmax, vmax)
+SELECT lo.tag, lo.b, lo.t, lo.v, hi.t, hi.v FROM
+    (SELECT tag, t - t % {EXTREMES_MS} AS b, t, min(v) AS v FROM samples GROUP BY tag, b) AS lo
+    JOIN (SELECT tag, t - t % {EXTREMES_MS} AS b, t, max(v) AS v FROM samples GROUP BY tag, b) AS hi
+    ON lo.tag = hi.tag AND lo.b = hi.b
+"""
+# Decimated from the extremes: each bucket's least minimum and greatest maximum, at their samples'
+# times. Parameters: tag, first span, end of the spans, start, bucket width, twice.
+DECIMATED_EXTREMES = """
+SELECT t, v FROM (
+    SELECT tmin AS t, min(vmin) AS v FROM extremes WHERE tag = ? AND b >= ? AND b < ? GROUP BY (b - ?) / ?
+    UNION SELECT tmax AS t, max(vmax) AS v FROM extremes WHERE tag = ? AND b >= ? AND b < ?
+    GROUP BY (b - ?) / ?
+) ORDER BY t
 """
 Sample = tuple[int, float | None]
 Pending = list[tuple[str, int, float | None]]
@@ -70,6 +108,8 @@ class SqliteStore:
 
     def __init__(self, path: Path, retention_h: float) -> None:
         self.db: sqlite3.Connection = open_db(path, SCHEMA)
+        if not self.db.execute("SELECT 1 FROM sqlite_master WHERE name = 'extremes'").fetchone():
+            self.db.executescript(f"BEGIN; {EXTREMES}; {FILL_EXTREMES}; COMMIT;")
         self.retention_ms = int(retention_h * 3600_000)
         self._ids: dict[str, int] = dict(
             (name, i) for i, name in self.db.execute("SELECT id, name FROM tags").fetchall()
@@ -86,12 +126,14 @@ class SqliteStore:
             # in key order: each insert lands next to the one before in the (tag, t) B-tree
             rows = sorted((ids[name], t, v) for name, t, v in pending)
             self.db.executemany("INSERT OR REPLACE INTO samples (tag, t, v) VALUES (?, ?, ?)", rows)
+            self.db.executemany(MERGE_EXTREMES, extremes(rows))
             if now_ms - self._pruned_ms >= PRUNE_PERIOD_MS:
                 # Per tag, so SQLite walks the (tag, t) key instead of scanning every sample.
                 cutoff = now_ms - self.retention_ms
-                self.db.executemany(
-                    "DELETE FROM samples WHERE tag = ? AND t < ?", [(i, cutoff) for i in self._ids.values()]
-                )
+                tags = [(i, cutoff) for i in self._ids.values()]
+                self.db.executemany("DELETE FROM samples WHERE tag = ? AND t < ?", tags)
+                spans = [(i, cutoff - EXTREMES_MS) for i in self._ids.values()]
+                self.db.executemany("DELETE FROM extremes WHERE tag = ? AND b <= ?", spans)
                 self._pruned_ms = now_ms
             self.db.execute("COMMIT")
 
@@ -112,8 +154,22 @@ class SqliteStore:
             if bucket_ms is None:
                 sql = "SELECT t, v FROM samples WHERE tag = ? AND t >= ? AND t < ? ORDER BY t"
                 return self.db.execute(sql, (tag, start, stop)).fetchall()
-            window = (tag, start, stop, start, bucket_ms)
-            return self.db.execute(DECIMATED, window + window).fetchall()
+            if bucket_ms < 2 * EXTREMES_MS:
+                return self._decimated(tag, start, stop, start, bucket_ms)
+            # whole spans from their extremes, the partial ones at either end from their samples
+            lo = -(-start // EXTREMES_MS) * EXTREMES_MS
+            hi = max(lo, stop // EXTREMES_MS * EXTREMES_MS)
+            spans = (tag, lo, hi, start, bucket_ms)
+            middle = self.db.execute(DECIMATED_EXTREMES, spans + spans).fetchall()
+            head = self._decimated(tag, start, min(lo, stop), start, bucket_ms)
+            return head + middle + self._decimated(tag, hi, stop, start, bucket_ms)
+
+    def _decimated(self, tag: int, start: int, stop: int, origin: int, bucket_ms: int) -> list[Sample]:
+        """Each bucket's (from origin) least and greatest sample in start <= t < stop."""
+        if start >= stop:
+            return []
+        window = (tag, start, stop, origin, bucket_ms)
+        return self.db.execute(DECIMATED, window + window).fetchall()
 
     def close(self) -> None:
         self.db.close()
@@ -186,6 +242,21 @@ def open_historian(config: Config, data: Path) -> Historian:
     from hmi_web.historian_pg import PostgresStore
 
     return Historian(PostgresStore.connect(config), config.memory_s)
+
+
+def extremes(rows: list[tuple[int, int, float | None]]) -> list[tuple[int, int, int, Any, int, Any]]:
+    """(tag, span start, t of the least, least, t of the greatest, greatest) per tag and span."""
+    spans: dict[tuple[int, int], list[Any]] = {}
+    for tag, t, v in rows:
+        e = spans.get((tag, t - t % EXTREMES_MS))
+        if e is None:
+            spans[(tag, t - t % EXTREMES_MS)] = [t, v, t, v]
+        elif v is not None:
+            if e[1] is None or v < e[1]:
+                e[0], e[1] = t, v
+            if e[3] is None or v > e[3]:
+                e[2], e[3] = t, v
+    return [(tag, b, *e) for (tag, b), e in spans.items()]
 
 
 def _held(samples: list[Sample], times: list[int]) -> list[float | None]:

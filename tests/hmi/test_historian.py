@@ -141,3 +141,35 @@ def test_the_url_chooses_postgresql_and_never_holds_a_password(tmp_path):
         config_file.write_text(f'[historian]\nurl = "{url}"\n')
         with pytest.raises(HmiConfigError, match=f"hmi.toml: \\[historian\\]: {says}"):
             load_config(config_file)
+
+
+def test_a_long_trend_is_read_from_the_stored_extremes_and_keeps_every_peak(tmp_path):
+    """Buckets of 10 s or more are answered from each 5 s span's extremes (kept as samples are
+    written, over several flushes), with the partial spans at the window's ends read from the
+    samples; a store made before the extremes table gets it filled from its samples."""
+    import sqlite3
+
+    from hmi_web.historian import Historian
+
+    path = tmp_path / "h.sqlite"
+    peaks = {123_400: 90.0, 777_700: -70.0, 1_199_900: 55.0, 100: -66.0}  # the last near the start
+    samples = [(t, peaks.get(t, float(t % 1000) / 100.0)) for t in range(0, 1_200_000, 100)]
+    samples[5000] = (samples[5000][0], None)  # a sample that was not good
+    store = SqliteStore(path, retention_h=24.0)
+    for n in range(0, len(samples), 777):  # flushes that split 5 s spans
+        store.write([("A", t, v) for t, v in samples[n : n + 777]], samples[-1][0])
+    store.close()
+    want = sorted(peaks)
+    for fresh in (False, True):
+        if fresh:  # the same samples in a store from before the extremes table
+            db = sqlite3.connect(path)
+            db.execute("DROP TABLE extremes")
+            db.commit()
+            db.close()
+        historian = Historian(SqliteStore(path, retention_h=24.0), memory_s=0.0)
+        rows = historian.store.older("A", 30, 1_200_000, bucket_ms=20_000)
+        assert len(rows) <= 2 * (1_200_000 // 20_000 + 2)
+        assert [t for t, v in rows if v in peaks.values()] == want
+        result = asyncio.run(historian.query(["A"], 30, 1_199_999, max_points=120))
+        assert [t for t in want if t in result["t"]] == want
+        historian.close()

@@ -221,13 +221,16 @@ export function mountTrends(root) {
     stateLabel.classList.toggle("paused", m !== "live");
   };
 
+  // the chart box says what was fetched last (data-span ms, data-points), for tools and tests
   const fetchSamples = async (from, to) => {
     if (!pens.length) return new Samples([]);
     const max = Math.min(MAX_POINTS, width() * 2);
     const body = await get(
       `/api/history?tags=${pens.map(enc).join(",")}&from=${Math.floor(from)}&to=${Math.ceil(to)}&max_points=${max}`,
     );
-    return Samples.fromHistory(pens, body, Math.max(GAP_MIN_MS, (4 * (to - from)) / max));
+    const fetched = Samples.fromHistory(pens, body, Math.max(GAP_MIN_MS, (4 * (to - from)) / max));
+    Object.assign(chartBox.dataset, { span: String(Math.round(to - from)), points: String(body.t.length) });
+    return fetched;
   };
 
   const draw = () => {
