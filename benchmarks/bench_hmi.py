@@ -368,6 +368,45 @@ async def write_setpoints(tags_port: int, address: int, changes: int, clients: S
     modbus.close()
 
 
+async def poll_floor(tags_port: int, tag_list: dict, address: int, changes: int) -> list[float]:
+    """The floor under the HMI's latency, in the same run: the HMI's own poller alone (no server, no
+    client) at the same 10 Hz over the same tags, timing the same set-point writes."""
+    from hmi_web.poller import DevicePoller, HostPort
+    from hmi_web.tagdb import TagDB, parse_json
+
+    db = TagDB()
+    db.set_device("plc", parse_json(tag_list, "the tag map"), {}, 32)
+    sent: dict[float, float] = {}
+    times: list[float] = []
+
+    def seen(_device: str, _changed: list) -> None:
+        tag = db.get("SP_01")
+        if tag is not None and tag.value in sent:
+            times.append((time.perf_counter() - sent.pop(tag.value)) * 1000)  # type: ignore[arg-type]
+
+    poller = DevicePoller("plc", HostPort("127.0.0.1", tags_port), db, 100, 500, seen)
+    task = asyncio.create_task(poller.run())
+    modbus = AsyncModbusTcpClient("127.0.0.1", port=tags_port, timeout=2, retries=0)
+    await modbus.connect()
+    for value in range(1, changes + 1):
+        await asyncio.sleep(0.2 + random.random() * 0.1)
+        sent[-float(value)] = time.perf_counter()
+        await modbus.write_registers(
+            address, modbus.convert_to_registers(-float(value), modbus.DATATYPE.FLOAT32)
+        )
+    modbus.close()
+    poller.stop()
+    task.cancel()
+    return times
+
+
+def quantiles(times: list[float]) -> str:
+    if len(times) < 3:
+        return f"{len(times)} samples"
+    q = statistics.quantiles(times, n=100)
+    return f"p50 {q[49]:.0f} ms, p95 {q[94]:.0f} ms, max {max(times):.0f} ms"
+
+
 PAGE_PROBE = """async ([filter, selector]) => {
   const wrap = document.querySelector('#screen-tags .tags-table-wrap');
   const frames = async (ms, step) => {
@@ -422,12 +461,12 @@ def measure_page(url: str, pens: list[str]) -> dict:
         out = {"table_ms": (time.perf_counter() - t0) * 1000}
         out |= page.evaluate(PAGE_PROBE, ["a03_tt", "#screen-tags .tags-tools .dim"])
         page.click("a[data-screen=trends]")
-        page.wait_for_selector("#trend-chart .u-over")
-        page.evaluate(
-            """(pens) => { for (const box of document.querySelectorAll('#trend-pens input'))
-                 if (pens.includes(box.value) !== box.checked) box.click(); }""",
-            pens,
-        )
+        page.wait_for_selector("#trend-pens input")
+        for box in page.eval_on_selector_all("#trend-pens input:checked", "boxes => boxes.map(b => b.value)"):
+            if box not in pens:
+                page.uncheck(f'#trend-pens input[value="{box}"]')  # each change draws the boxes again
+        for pen in pens:
+            page.check(f'#trend-pens input[value="{pen}"]')
         page.wait_for_function(
             f"document.querySelectorAll('#trend-chart .u-series').length === {len(pens) + 1}"
         )
@@ -463,8 +502,11 @@ def scale(args: argparse.Namespace) -> None:
             wait_port(api_port, runtime, timeout=120)
             api_url = f"http://127.0.0.1:{api_port}"
             token_file = made.project.with_suffix(".state") / "api.token"
-            tag_list = httpx.get(f"{api_url}/api/tags", timeout=30).json()["tags"]
-            address = {t["name"]: t["address"] for t in tag_list}
+            tag_map = httpx.get(f"{api_url}/api/tags", timeout=30).json()
+            address = {t["name"]: t["address"] for t in tag_map["tags"]}
+            changes = int(args.seconds / 0.25)
+            floor = asyncio.run(poll_floor(tags_port, tag_map, address["SP_01"], changes // 2))
+            floor_load = os.getloadavg()[0]
             profile = ["-m", "cProfile", "-o", str(args.profile)] if args.profile else []
             hmi_cmd = [
                 sys.executable,
@@ -501,7 +543,6 @@ def scale(args: argparse.Namespace) -> None:
             cpu0, t0 = cpu_seconds(hmi.pid), time.monotonic()
             own0, plc0 = cpu_seconds(os.getpid()), cpu_seconds(runtime.pid)
             bytes0, messages0 = sum(clients.bytes), sum(clients.messages)
-            changes = int(args.seconds / 0.25)
             asyncio.run(write_setpoints(tags_port, address["SP_01"], changes, clients))
             cpu1, t1 = cpu_seconds(hmi.pid), time.monotonic()
             own1, plc1 = cpu_seconds(os.getpid()), cpu_seconds(runtime.pid)
@@ -515,14 +556,14 @@ def scale(args: argparse.Namespace) -> None:
                 proc.send_signal(2) if proc is procs[-1] and args.profile else proc.terminate()
                 proc.wait(30)
     lat = sorted(clients.latency_ms)
-    q = statistics.quantiles(lat, n=100) if len(lat) > 2 else [float("nan")] * 99
     print(
         f"{args.tags} tags at 10 Hz, {args.clients} clients ({clients.clients} WebSocket + "
         f"{browser} chromium), {t1 - t0:.0f} s, load average {load:.1f}"
     )
+    print(f"set-point -> WebSocket client: {len(lat)} deliveries of {changes} changes, {quantiles(lat)}")
     print(
-        f"set-point -> WebSocket client: {len(lat)} deliveries of {changes} changes, p50 {q[49]:.0f} ms, "
-        f"p95 {q[94]:.0f} ms, max {max(lat, default=float('nan')):.0f} ms"
+        f"floor, the poller alone before the HMI started (load average {floor_load:.1f}): "
+        f"{len(floor)} changes, {quantiles(floor)}"
     )
     print(
         f"HMI CPU {100 * (cpu1 - cpu0) / (t1 - t0):.0f} % of one core; "

@@ -37,7 +37,7 @@ STATUS_PERIOD_S = 1.0
 FLUSH_PERIOD_S = 1.0
 STOP_TIMEOUT_S = 3.0
 PLC_STATES = {0: "STOP", 1: "RUN", 2: "FAULT"}
-MAX_BATCHES = 8  # a client further behind has its pending batches merged
+MAX_BATCHES = 8  # a client further behind has its pending batches merged into one
 
 
 @dataclass(frozen=True)
@@ -81,9 +81,9 @@ class Batch:
 @dataclass(eq=False)
 class Subscriber:
     """One WebSocket client's pending updates: the batches it has not sent yet, shared with the
-    other clients. A client that keeps up sends each batch's one encoding; one that falls behind
-    sends its pending batches merged into one message (the latest value of every tag that changed),
-    and never holds more than MAX_BATCHES of them."""
+    other clients. A client sends each batch's one encoding, in order, so every change reaches it;
+    one that falls more than MAX_BATCHES behind has them merged into one message of its own (the
+    latest state of every tag that changed), so a slow client holds a bounded backlog."""
 
     batches: list[Batch] = field(default_factory=list)
     alarms: list[dict[str, Any]] | None = None
@@ -97,11 +97,8 @@ class Subscriber:
         self.event.set()
 
     def take(self) -> list[str]:
-        messages: list[str] = []
-        if self.batches:
-            batch = self.batches[0] if len(self.batches) == 1 else merged(self.batches)
-            messages.append(batch.text())
-            self.batches = []
+        messages = [batch.text() for batch in self.batches]
+        self.batches = []
         if self.alarms is not None:
             messages.append(encode({"type": "alarms", "alarms": self.alarms}))
             self.alarms = None

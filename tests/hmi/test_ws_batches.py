@@ -29,6 +29,20 @@ def test_clients_that_keep_up_send_the_one_encoding_of_each_batch() -> None:
     assert [m["tags"].get("B") for m in messages] == [{"v": -1}, None, {"v": -3}, None, {"v": -5}]
 
 
+def test_a_client_a_few_batches_behind_sends_each_of_their_shared_encodings() -> None:
+    behind, quick = Subscriber(), Subscriber()
+    for t in range(1, 4):
+        b = batch(t, A=float(t))
+        behind.push(b)
+        quick.push(b)
+        quick.take()
+    assert [json.loads(text)["tags"] for text in behind.take()] == [
+        {"A": {"v": 1.0}},
+        {"A": {"v": 2.0}},
+        {"A": {"v": 3.0}},
+    ]
+
+
 def test_a_slow_client_gets_the_latest_state_of_every_tag_it_missed() -> None:
     slow, quick = Subscriber(), Subscriber()
     for t in range(1, 40):
@@ -39,8 +53,11 @@ def test_a_slow_client_gets_the_latest_state_of_every_tag_it_missed() -> None:
         quick.push(b)
         assert len(slow.batches) <= MAX_BATCHES
         quick.take()
-    (text,) = slow.take()
-    got = states(json.loads(text))
+    texts = slow.take()
+    assert 1 <= len(texts) <= MAX_BATCHES
+    got: dict[str, dict] = {}
+    for text in texts:  # applied in order, as the page does
+        got |= states(json.loads(text))
     assert got["N"] == {"v": 39.0, "q": "good", "t": 39}
     assert {f"T{k}" for k in range(7)} <= got.keys()
     assert all(got[f"T{k}"]["v"] == max(t for t in range(1, 40) if t % 7 == k) for k in range(7))
