@@ -104,6 +104,7 @@ export function mountTags(root) {
   let order = []; // the tags that pass the filter, sorted
   let sortBy = null; // { column, dir: 1 | -1 }
   let rowPx = ROW_PX;
+  let measured = 0; // the first row's height once shown
   let span = { from: 0, to: 0 }; // order[from..to) are in the DOM
   let shown = new Set(); // their names
 
@@ -146,10 +147,13 @@ export function mountTags(root) {
     above.firstChild.style.height = `${from * rowPx}px`;
     below.firstChild.style.height = `${(order.length - to) * rowPx}px`;
     body.replaceChildren(above, ...rows.map((r) => r.row), below);
-    const measured = rows[0]?.row.offsetHeight;
-    if (measured && Math.abs(measured - rowPx) > 1) {
-      rowPx = measured;
-      render(true);
+    if (!measured && rows.length) {
+      // once: reading a row's height makes the browser lay the table out there and then
+      measured = rows[0].row.offsetHeight;
+      if (measured && Math.abs(measured - rowPx) > 1) {
+        rowPx = measured;
+        render(true);
+      }
     }
   };
 
