@@ -17,7 +17,7 @@ from benchmarks import plant_scale  # the generator of the scale benchmark
 from tests.browser.conftest import PASSWORD, REPO, Bench, free_port, plclab, wait_port
 
 TAGS = 5000
-MAX_DOM_ROWS = 400  # the visible rows and the overscan above and below them
+MAX_DOM_ROWS = 200  # the visible rows and the overscan above and below them
 
 
 @pytest.fixture(scope="module")

@@ -2,9 +2,10 @@
 // whose value is type-checked before it is sent.
 //
 // The table is virtualised: a plant's 5,000 tags are filtered and sorted as data, and only the
-// rows around the scrolled-to place are in the DOM (spacer rows keep the scroll height), so
-// scrolling, filtering and 10 Hz updates cost the rows on screen, not the whole list. A row made
-// once is kept while the catalog stays, so a value typed into an editor survives scrolling away.
+// rows around the scrolled-to place are in the DOM (spacer rows keep the scroll height; a list of
+// up to WHOLE rows is there whole), so scrolling, filtering and 10 Hz updates cost the rows on
+// screen, not the whole list. A row made once is kept while the catalog stays, so a value typed
+// into an editor survives scrolling away.
 
 import * as catalog from "./catalog.js";
 import { h, toast } from "./dom.js";
@@ -12,7 +13,8 @@ import * as live from "./live.js";
 import { clock } from "./timefmt.js";
 import { formatValue } from "./types.js";
 
-const OVERSCAN = 100; // rows kept in the DOM above and below the visible ones
+const OVERSCAN = 40; // rows kept in the DOM above and below the visible ones
+const WHOLE = 250; // a list this short is in the DOM whole (a bench's own tags)
 const ROW_PX = 37; // until a row is measured
 const collator = new Intl.Collator(undefined, { numeric: true });
 
@@ -133,10 +135,11 @@ export function mountTags(root) {
     const top = wrap.scrollTop;
     const visible = Math.ceil((wrap.clientHeight || innerHeight) / rowPx);
     const first = Math.floor(top / rowPx);
-    const from = Math.max(0, first - OVERSCAN);
-    const to = Math.min(order.length, first + visible + OVERSCAN);
+    const overscan = order.length <= WHOLE ? order.length : OVERSCAN;
+    const from = Math.max(0, first - overscan);
+    const to = Math.min(order.length, first + visible + overscan);
     // re-rendered only once the view comes within half the overscan of what is in the DOM
-    const margin = OVERSCAN / 2;
+    const margin = overscan / 2;
     const short = first < span.from + (span.from > 0 ? margin : 0);
     const long = first + visible > span.to - (span.to < order.length ? margin : 0);
     if (!force && !short && !long) return;
