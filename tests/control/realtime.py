@@ -172,20 +172,20 @@ def bench(tmp_path: Path, rig: str, theta0_deg: float, project: Path) -> Iterato
 class Hold:
     """What the rig's truth registers showed while the program held the pendulum."""
 
+    t0: float  # the rig's time when the watch began
     samples: list[dict[str, float]]
     fell: bool
     opened: str | None  # how the program's loop opened, if it did
 
     def worst_angle(self, after_s: float) -> float:
         """The largest |theta| from `after_s` after the start to the end (rad)."""
-        t0 = self.samples[0]["time"]
-        return max(abs(s["theta"]) for s in self.samples if s["time"] - t0 > after_s)
+        return max(abs(s["theta"]) for s in self.samples if s["time"] - self.t0 > after_s)
 
     def travel(self) -> float:
         return max(abs(s["x"]) for s in self.samples)
 
     def duration(self) -> float:
-        return self.samples[-1]["time"] - self.samples[0]["time"]
+        return self.samples[-1]["time"] - self.t0
 
 
 def hold(bench: Bench, seconds: float, loop_open: Callable[[float], str | None]) -> Hold:
@@ -203,5 +203,5 @@ def hold(bench: Bench, seconds: float, loop_open: Callable[[float], str | None])
         fell = fell or fallen(bench.rig)
         opened = opened or loop_open(sample["time"] - t0)
         if sample["time"] - t0 > seconds or bench.runtime.proc.poll() is not None:
-            return Hold(samples, fell, opened)
+            return Hold(t0, samples, fell, opened)
         time.sleep(0.02)
