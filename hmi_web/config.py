@@ -191,6 +191,7 @@ _DISPLAY_KEYS = {
     "max": (int, float),
     "enum": list,
     "pulse_ms": int,
+    "deadband": (int, float),
 }
 _ALARM_KEYS = {
     "name": str,
@@ -249,6 +250,7 @@ def parse_config(
         if values.get("write", "engineer") not in ROLES[1:]:
             raise HmiConfigError(f'{where}: [display."{name}"] write must be one of {", ".join(ROLES[1:])}')
         values["enum"] = tuple(str(v) for v in values.get("enum", ()))
+        values.pop("deadband", None)  # the runtime's MQTT publisher's (docs/mqtt.md): the historian keeps all
         display[name.upper()] = Display(**values)
     alarms = []
     for i, table in enumerate(data.get("alarms", [])):

@@ -656,6 +656,7 @@ def start_mqtt(runtime: Runtime, project: Project) -> Closer:
     tag server's. It connects in the background, so a broker that is down delays nothing here.
     OSError when it cannot start (the extra missing, an unreadable password file)."""
     from plc_runtime.server import mqtt_tags
+    from plc_runtime.server.opcua_nodeset import CatalogueError, catalogue_path, read_catalogue
     from plc_runtime.server.tagmap import TagSettings
 
     if not mqtt_tags.available():
@@ -673,6 +674,11 @@ def start_mqtt(runtime: Runtime, project: Project) -> Closer:
         if config.password_file.stat().st_mode & 0o077:
             print(f"warning: {project.path}: mqtt.password_file: {config.password_file} can be read by other "
                   "users; chmod 600 it", file=sys.stderr)  # fmt: skip
+    try:
+        catalogue = {name: e.deadband for name, e in read_catalogue(catalogue_path(project.path)).items()}
+    except CatalogueError as err:
+        print(f"warning: {err}; MQTT takes no deadbands from it", file=sys.stderr)
+        catalogue = {}
     known = {entry.path.upper() for entry in runtime.variables()}
     for tag in config.deadband:
         if tag not in known:
@@ -682,7 +688,7 @@ def start_mqtt(runtime: Runtime, project: Project) -> Closer:
         host=cast(str, config.host), port=config.port, mode=config.mode, group_id=config.group_id,
         edge_node=edge_node, client_id=config.client_id or f"plclab-{edge_node}", username=config.username,
         tls=config.tls, ca_file=str(config.ca_file) if config.ca_file else None, verify=config.verify,
-        publish_s=config.publish_ms / 1000, deadband=dict(config.deadband),
+        publish_s=config.publish_ms / 1000, deadband=mqtt_tags.deadbands(catalogue, config.deadband),
         settings=TagSettings.of(project.tags), segment=-1,
     )  # fmt: skip
     server = mqtt_tags.MqttPublisher(process.settings, process, password)

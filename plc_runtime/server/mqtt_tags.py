@@ -43,6 +43,12 @@ class MqttProcessConfig:
     device: str = DEVICE
 
 
+def deadbands(catalogue: Mapping[str, float | None], project: Mapping[str, float]) -> dict[str, float]:
+    """Per tag, the change that is published: the HMI catalogue's `deadband` (the one place a tag's
+    engineering is described), overridden by the project file's `[mqtt.deadband]`."""
+    return {name: band for name, band in catalogue.items() if band is not None} | dict(project)
+
+
 def topic_name(text: str) -> str:
     """`text` as one MQTT topic level: no wildcard, separator or space (each becomes _)."""
     return re.sub(r"[/+#\s]", "_", text) or "plclab"

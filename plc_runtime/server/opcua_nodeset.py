@@ -83,6 +83,7 @@ class Engineering:
     low: float | None = None
     high: float | None = None
     description: str = ""
+    deadband: float | None = None  # the change the MQTT publisher publishes, in raw units (docs/mqtt.md)
 
 
 def unit_id(code: str) -> int:
@@ -100,10 +101,10 @@ def catalogue_path(project: Path) -> Path:
 
 
 def read_catalogue(path: Path) -> dict[str, Engineering]:
-    """Unit, range and description of each `[display."TAG"]` table; nothing when there is no file.
+    """Unit, range, description and deadband of each `[display."TAG"]` table; nothing when there is no file.
 
-    The HMI shows raw * scale + offset in `unit`, so a scaled tag's range is taken back to raw
-    values and its unit left out (it names the shown value, not the node's). CatalogueError for a
+    The HMI shows raw * scale + offset in `unit`, so a scaled tag's range and deadband are taken back to
+    raw values and its unit left out (it names the shown value, not the node's). CatalogueError for a
     file or key that cannot be read; the HMI checks the rest of the file itself."""
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -122,7 +123,8 @@ def read_catalogue(path: Path) -> dict[str, Engineering]:
         if not isinstance(table, dict):
             raise CatalogueError(f"{where}: is a table (unit, min, max, ...)")
         number: dict[str, float | None] = {}
-        for key, default in (("scale", 1.0), ("offset", 0.0), ("min", None), ("max", None)):
+        defaults = (("scale", 1.0), ("offset", 0.0), ("min", None), ("max", None), ("deadband", None))
+        for key, default in defaults:
             value = table.get(key, default)
             if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
                 raise CatalogueError(f"{where}.{key}: is a number, got {value!r}")
@@ -133,11 +135,15 @@ def read_catalogue(path: Path) -> dict[str, Engineering]:
         scale, offset = float(number["scale"] or 0.0), float(number["offset"] or 0.0)
         if scale == 0:
             raise CatalogueError(f"{where}.scale: is not 0")
+        band = number["deadband"]
+        if band is not None and band < 0:
+            raise CatalogueError(f"{where}.deadband: is a change of 0 or more, got {band!r}")
         low, high = ((None if v is None else (v - offset) / scale) for v in (number["min"], number["max"]))
         if low is not None and high is not None and low > high:  # a negative scale turns them round
             low, high = high, low
         plain = scale == 1 and offset == 0
-        found[name.upper()] = Engineering(unit if plain else "", low, high, description)
+        deadband = None if band is None else band / abs(scale)  # shown units -> the raw value's
+        found[name.upper()] = Engineering(unit if plain else "", low, high, description, deadband)
     return found
 
 

@@ -123,6 +123,11 @@ def test_config_mistakes_name_the_key():
         parse_config({"display": {"X": {"scale": "big"}}}, "hmi.toml")
 
 
+def test_a_display_deadband_is_the_runtimes_mqtt_publishers_and_the_hmi_takes_the_file():
+    config = parse_config({"display": {"x": {"unit": "cm", "deadband": 0.5}}}, "hmi.toml")
+    assert config.display["X"] == Display(unit="cm")
+
+
 def test_a_block_decodes_each_tag_as_the_tag_alone_does():
     """One struct for a whole block (gaps read through, every type), and the tag-by-tag path for a
     block that one struct cannot describe (reversed words, two tags on the same registers)."""

@@ -335,6 +335,31 @@ def test_json_mode_publishes_retained_values_and_takes_writes(tmp_path, broker):
     assert status.communicate(timeout=90)[0].split() == [bench, "offline"]  # a clean stop says so
 
 
+def test_deadbands_come_from_the_hmi_catalogue_and_the_project_file_overrides_them(tmp_path, broker):
+    """COUNT moves every scan: its catalogue deadband (shown units, x 0.001) holds its topic; ECHO's
+    catalogue deadband would hold a write's echo too, but the project's [mqtt.deadband] says 0."""
+    (tmp_path / "bench.hmi.toml").write_text(
+        '[display."COUNT"]\nscale = 0.001\ndeadband = 1000\n[display."ECHO"]\ndeadband = 1000\n',
+        encoding="utf-8",
+    )
+    runtime = Runtime(tmp_path, broker, 'mode = "json"\n[mqtt.deadband]\nECHO = 0')
+    try:
+        bench = f"plclab/{NODE}"
+        echo = broker.sub(f"{bench}/ECHO", 5)
+        assert echo.stdout is not None
+        while echo.stdout.readline() not in (f"{bench}/ECHO 3.0\n", ""):  # a birth before the first scan: 0.0
+            pass
+        broker.pub(f"{bench}/SPEED/set", "2.5")
+        assert echo.stdout.readline() == f"{bench}/ECHO 5.0\n"
+        echo.kill()
+        echo.wait()
+        first = broker.sub(f"{bench}/COUNT", 1).communicate(timeout=90)[0]
+        time.sleep(0.3)  # six publish periods: COUNT moved on, within its deadband of 10^6 counts
+        assert broker.sub(f"{bench}/COUNT", 1).communicate(timeout=90)[0] == first
+    finally:
+        runtime.close()
+
+
 def test_the_mqtt_table_is_checked_key_by_key(tmp_path):
     (tmp_path / "main.st").write_text(PROGRAM, encoding="utf-8")
     path = tmp_path / "p.toml"

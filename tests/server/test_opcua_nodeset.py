@@ -144,6 +144,11 @@ def test_the_catalogue_takes_a_scaled_range_back_to_raw_values_and_names_a_bad_k
     path.write_text('[display."X"]\nunit = "cm"\nscale = 100.0\nmin = -10.0\nmax = 10.0\n', encoding="utf-8")
     assert read_catalogue(path) == {"X": Engineering("", -0.1, 0.1)}
     assert read_catalogue(tmp_path / "none.hmi.toml") == {}
+    path.write_text('[display."X"]\nscale = -100.0\ndeadband = 0.5\n', encoding="utf-8")
+    assert read_catalogue(path)["X"].deadband == 0.005  # shown units back to raw, whatever the sign
+    path.write_text('[display."X"]\ndeadband = -1\n', encoding="utf-8")
+    with pytest.raises(CatalogueError, match=r'display\."X"\.deadband: is a change of 0 or more'):
+        read_catalogue(path)
     path.write_text('[display."X"]\nmin = "low"\n', encoding="utf-8")
     with pytest.raises(CatalogueError, match=rf'^{path}: display\."X"\.min: is a number, got \'low\''):
         read_catalogue(path)
