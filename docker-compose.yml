@@ -1,5 +1,7 @@
 # plant + runtime + hmi, one image, wired by service name; ports published on 127.0.0.1 only.
-# `docker compose --profile mqtt up` adds an MQTT broker (mosquitto, docs/mqtt.md) on 127.0.0.1:1883.
+# `docker compose --profile mqtt up` adds an MQTT broker (mosquitto, docs/mqtt.md) on 127.0.0.1:1883 and
+# a second Silva bench (its own plant, so no two PLCs drive one rig) whose runtime publishes its tags to
+# it as Sparkplug B, with the broker's password from the mqtt-secret volume.
 # The runtime's state directory (its API token) is a volume the HMI reads the token from; the
 # runtime's host name is the one the HMI calls it by, so its API answers to that Host header.
 services:
@@ -59,8 +61,38 @@ services:
     volumes:
       - ./tools/mosquitto:/plclab:ro
       - mqtt-secret:/run/plclab/mqtt
+    healthcheck:
+      test: ["CMD", "test", "-s", "/run/plclab/mqtt/password"]
+      interval: 2s
+      retries: 15
     ports:
       - "127.0.0.1:1883:1883"
+
+  plant-mqtt:
+    profiles: [mqtt]
+    build: .
+    image: plclab
+    command: ["plant", "--rig", "silva2013", "--host", "0.0.0.0", "--port", "5020"]
+
+  runtime-mqtt:
+    profiles: [mqtt]
+    build: .
+    image: plclab
+    command:
+      - runtime
+      - --project
+      - ladder_programs/silva2013_mqtt.toml
+      - --device
+      - plant=plant-mqtt:5020
+      - --mqtt
+      - mosquitto:1883
+    volumes:
+      - mqtt-secret:/app/ladder_programs/silva2013_mqtt.state/mqtt:ro
+    depends_on:
+      plant-mqtt:
+        condition: service_started
+      mosquitto:
+        condition: service_healthy  # its entrypoint has made the password the runtime reads
 
 volumes:
   runtime-state:

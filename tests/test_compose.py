@@ -9,6 +9,7 @@ import yaml
 
 from plc_runtime.cli import build_parser
 from plc_runtime.commands.demo import SERVICES, services
+from plc_runtime.commands.runtime_sim import _broker_spec
 from plc_runtime.project import load_project
 from plc_runtime.statedir import API_TOKEN
 from tests.conftest import REPO
@@ -34,8 +35,8 @@ def test_three_services_from_one_dockerfile():
 
 def test_ports_published_on_loopback_only():
     for name, svc in load_compose()["services"].items():
-        assert svc["ports"], name
-        for port in svc["ports"]:
+        assert svc.get("ports") or "profiles" in svc, name  # the bench's three are reached from the host
+        for port in svc.get("ports", []):
             assert port.startswith("127.0.0.1:"), (name, port)
 
 
@@ -93,3 +94,28 @@ def test_the_runtime_is_called_by_its_host_name():
     """The runtime binds 0.0.0.0, where its API answers to its own host name: the one the HMI uses."""
     services_ = load_compose()["services"]
     assert urlsplit(after(services_["hmi"]["command"], "--api")).hostname == services_["runtime"]["hostname"]
+
+
+def test_the_mqtt_profiles_runtime_publishes_to_the_compose_broker_with_its_secret():
+    """`--profile mqtt`: a runtime of a project with [mqtt], sent to the mosquitto service, reading the
+    password the broker's entrypoint made in mqtt-secret, once it is there, driving a plant of its own."""
+    compose = load_compose()
+    services_ = compose["services"]
+    runtime, broker = services_["runtime-mqtt"], services_["mosquitto"]
+    assert runtime["profiles"] == ["mqtt"] and "ports" not in runtime  # nothing of it on the host
+    command = [str(arg) for arg in runtime["command"]]
+    assert build_parser().parse_args(command).handler is not None
+    assert _broker_spec(after(command, "--mqtt")) == ("mosquitto", 1883)
+    assert "listener 1883 0.0.0.0" in (REPO / "tools/mosquitto/compose-entrypoint.sh").read_text()
+    project = load_project(REPO / after(command, "--project"))
+    assert project.mqtt.on and project.mqtt.username == "plclab" and project.mqtt.password_file
+    secret = WORKDIR / project.mqtt.password_file.relative_to(REPO).as_posix()
+    [mounted] = [v for v in broker["volumes"] if v.split(":")[0] == "mqtt-secret"]
+    made = PurePosixPath(mounted.split(":")[1]) / "password"  # what the entrypoint writes
+    assert made.as_posix() in broker["healthcheck"]["test"]
+    assert runtime["volumes"] == [f"mqtt-secret:{secret.parent}:ro"] and secret.name == made.name
+    assert runtime["depends_on"]["mosquitto"]["condition"] == "service_healthy"
+    device = after(command, "--device").split("=")[1].split(":")[0]
+    assert device in runtime["depends_on"] and device in services_ and device not in bench_services()
+    assert services_[device]["profiles"] == ["mqtt"]
+    assert "'.[mqtt]'" in (REPO / "Dockerfile").read_text()  # the image has paho-mqtt and protobuf

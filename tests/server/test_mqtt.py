@@ -388,7 +388,7 @@ def test_the_demos_broker_has_a_password_of_its_own_and_no_anonymous_clients(tmp
     (tmp_path / "p.toml").write_text(text.replace("port = 1883", f"port = {port}"), encoding="utf-8")
     project = load_project(tmp_path / "p.toml")
     argv = demo_broker(project)
-    secret = tmp_path / "silva2013_mqtt.state" / "mqtt.password"
+    secret = tmp_path / "silva2013_mqtt.state" / "mqtt" / "password"
     assert argv is not None and (secret.stat().st_mode & 0o777) == 0o600
     password = secret.read_text().strip()
     assert len(password) >= 20 and demo_broker(project) == argv  # kept: made once
