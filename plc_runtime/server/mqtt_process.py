@@ -12,7 +12,8 @@ PLC, whose metrics are the tags. On each connection: NDEATH registered as the Wi
 connection's bdSeq (0..255, one more per connection), then NBIRTH (seq 0, bdSeq, Node
 Control/Rebirth, PLC/State) and DBIRTH (every tag: name, alias, datatype, value); after that DDATA
 with aliases only, for the tags that changed (beyond their deadband), at most once per period,
-and NDATA when PLC/State changes. An NCMD Node Control/Rebirth = true publishes the births again;
+and NDATA when PLC/State changes. The device dies (DDEATH) when the PLC leaves RUN and is born
+again (DBIRTH) when it is back; the node stays born. An NCMD Node Control/Rebirth = true publishes the births again;
 a DCMD writes tags through the tag image's check (writable tags only). JSON: one retained topic
 `plclab/<bench>/<tag>` per tag, its value as JSON; writes on `plclab/<bench>/<tag>/set`.
 """
@@ -162,6 +163,7 @@ class Edge:
     names: dict[str, TagDef] = field(default_factory=dict)
     last: dict[str, bool | int | float | None] = field(default_factory=dict)  # tag -> published last
     state: str | None = None  # PLC/State published last
+    device_alive: bool = False  # the PLC device's DBIRTH published, and no DDEATH since
 
     @property
     def sparkplug(self) -> bool:
@@ -274,6 +276,7 @@ class Edge:
             return
         now = timestamp_ms()
         self.seq = 0
+        self.device_alive = False
         node = spb.Payload(timestamp=now, seq=self.next_seq())
         metric = node.metrics.add(name="bdSeq", datatype=T.UInt64, timestamp=now)
         metric.long_value = self.session
@@ -283,6 +286,11 @@ class Edge:
         metric.boolean_value = False
         self.add_state(node, now, birth=True)
         self.client.publish(self.topic("NBIRTH"), node.SerializeToString(), qos=0)
+        if running(self.state):
+            self.device_birth(values, now)
+
+    def device_birth(self, values: dict[str, bool | int | float | None], now: int) -> None:
+        """DBIRTH: every tag with its name, alias, datatype and value; DDATA may follow."""
         device = spb.Payload(timestamp=now, seq=self.next_seq())
         for alias, tag in self.aliases.items():
             metric = device.metrics.add(
@@ -294,6 +302,27 @@ class Edge:
             else:
                 set_value(metric, DATATYPES[tag.type], value)
         self.client.publish(self.topic("DBIRTH", device=True), device.SerializeToString(), qos=0)
+        self.last, self.device_alive = dict(values), True
+
+    def status(self) -> None:
+        """NDATA when PLC/State changes; DDEATH when the PLC leaves RUN (its values are not the
+        program's then), DBIRTH again, with the values of that moment, when it is back in RUN."""
+        state = self.plc_state()
+        if state == self.state:
+            return
+        self.state = state
+        now = timestamp_ms()
+        node = spb.Payload(timestamp=now, seq=self.next_seq())
+        self.add_state(node, now, birth=False)
+        self.client.publish(self.topic("NDATA"), node.SerializeToString(), qos=0)
+        if running(state) == self.device_alive:
+            return
+        if self.device_alive:
+            self.device_alive = False
+            death = spb.Payload(timestamp=now, seq=self.next_seq())
+            self.client.publish(self.topic("DDEATH", device=True), death.SerializeToString(), qos=0)
+        else:
+            self.device_birth({t.name: value_of(self.tags, t) for t in self.aliases.values()}, now)
 
     def plc_state(self) -> str | None:
         tag = self.tags.image.find(STATE_TAG)
@@ -311,6 +340,10 @@ class Edge:
 
     def changes(self) -> None:
         """The tags whose value moved beyond their deadband since published last, in one message."""
+        if self.sparkplug:
+            self.status()
+            if not self.device_alive:
+                return
         changed: list[tuple[int, TagDef, bool | int | float]] = []
         for alias, tag in self.aliases.items():
             value = value_of(self.tags, tag)
@@ -327,12 +360,6 @@ class Edge:
                 self.client.publish(f"{self.bench}/{tag.name}", json.dumps(new), qos=1, retain=True)
             return
         now = timestamp_ms()
-        state = self.plc_state()
-        if state != self.state:
-            self.state = state
-            node = spb.Payload(timestamp=now, seq=self.next_seq())
-            self.add_state(node, now, birth=False)
-            self.client.publish(self.topic("NDATA"), node.SerializeToString(), qos=0)
         if changed:
             data = spb.Payload(timestamp=now, seq=self.next_seq())
             for alias, tag, new in changed:
@@ -407,6 +434,11 @@ class Edge:
     def refuse(self, name: str, why: str) -> None:
         """One line per tag and interval (RateLimitedLog): a flood of bad commands is not a flood of lines."""
         self.refused(logging.WARNING, ("write", name), f"mqtt: write to {name} refused: {why}")
+
+
+def running(state: str | None) -> bool:
+    """Whether the PLC device is alive: in RUN, or before the first scan has told its state."""
+    return state not in ("STOP", "FAULT")
 
 
 def make_client(config: MqttProcessConfig, password: str | None) -> mqtt.Client:

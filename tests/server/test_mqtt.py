@@ -278,6 +278,36 @@ def test_ncmd_rebirth_and_a_deploy_birth_again_with_the_same_bdseq(bench, tmp_pa
     assert value(metrics(dbirth)["ADDED"]) == 42 and metrics(dbirth)["ADDED"].datatype == spb.Int16
 
 
+def test_stop_is_ndata_and_a_ddeath_and_run_a_dbirth_again_in_the_same_session(bench, tmp_path):
+    runtime, host = bench
+    at, _ = host.kind("DBIRTH")
+    token = (tmp_path / "bench.state" / "api.token").read_text().strip()
+
+    def plc(action: str) -> None:
+        done = httpx.post(f"{runtime.api}/api/plc/{action}", headers={"Authorization": f"Bearer {token}"},
+                          timeout=30)  # fmt: skip
+        assert done.status_code == 200, done.text
+
+    def state_is(name: str) -> Callable[[str, Any], bool]:
+        return lambda topic, p: (
+            topic.split("/")[2] == "NDATA" and [m.string_value for m in p.metrics] == [name]
+        )
+
+    plc("stop")
+    at, ndata = host.wait(state_is("STOP"), at)
+    dead, ddeath = host.kind("DDEATH", at)
+    assert host.messages[dead][0] == f"spBv1.0/{GROUP}/DDEATH/{NODE}/PLC"
+    assert ddeath.seq == (ndata.seq + 1) % 256 and not ddeath.metrics
+    time.sleep(0.3)  # six publish periods in STOP: no DDATA from a dead device
+    plc("run")
+    at, ndata = host.wait(state_is("RUN"), dead)
+    born, dbirth = host.kind("DBIRTH", at)
+    kinds = [topic.split("/")[2] for topic, _ in host.messages[dead:born]]
+    assert "DDATA" not in kinds and "NBIRTH" not in kinds  # the node stays born: one session
+    assert dbirth.seq == (ndata.seq + 1) % 256 and "COUNT" in metrics(dbirth)
+    host.kind("DDATA", born)
+
+
 def test_a_killed_runtime_leaves_its_will_ndeath_and_a_broker_restart_a_new_bdseq(tmp_path, broker):
     host = Host(broker)
     runtime = Runtime(tmp_path, broker)
