@@ -13,9 +13,10 @@ connection's bdSeq (0..255, one more per connection), then NBIRTH (seq 0, bdSeq,
 Control/Rebirth, PLC/State) and DBIRTH (every tag: name, alias, datatype, value); after that DDATA
 with aliases only, for the tags that changed (beyond their deadband), at most once per period,
 and NDATA when PLC/State changes. The device dies (DDEATH) when the PLC leaves RUN and is born
-again (DBIRTH) when it is back; the node stays born. An NCMD Node Control/Rebirth = true publishes the births again;
-a DCMD writes tags through the tag image's check (writable tags only). JSON: one retained topic
-`plclab/<bench>/<tag>` per tag, its value as JSON; writes on `plclab/<bench>/<tag>/set`.
+again (DBIRTH) when it is back; the node stays born. An NCMD Node Control/Rebirth = true
+publishes the births again; a DCMD writes tags through the tag image's check (writable tags
+only). JSON: one retained topic `plclab/<bench>/<tag>` per tag, its value as JSON; writes on
+`plclab/<bench>/<tag>/set`.
 """
 
 from __future__ import annotations
