@@ -278,6 +278,36 @@ def test_ncmd_rebirth_and_a_deploy_birth_again_with_the_same_bdseq(bench, tmp_pa
     assert value(metrics(dbirth)["ADDED"]) == 42 and metrics(dbirth)["ADDED"].datatype == spb.Int16
 
 
+def test_stop_is_ndata_and_a_ddeath_and_run_a_dbirth_again_in_the_same_session(bench, tmp_path):
+    runtime, host = bench
+    at, _ = host.kind("DBIRTH")
+    token = (tmp_path / "bench.state" / "api.token").read_text().strip()
+
+    def plc(action: str) -> None:
+        done = httpx.post(f"{runtime.api}/api/plc/{action}", headers={"Authorization": f"Bearer {token}"},
+                          timeout=30)  # fmt: skip
+        assert done.status_code == 200, done.text
+
+    def state_is(name: str) -> Callable[[str, Any], bool]:
+        return lambda topic, p: (
+            topic.split("/")[2] == "NDATA" and [m.string_value for m in p.metrics] == [name]
+        )
+
+    plc("stop")
+    at, ndata = host.wait(state_is("STOP"), at)
+    dead, ddeath = host.kind("DDEATH", at)
+    assert host.messages[dead][0] == f"spBv1.0/{GROUP}/DDEATH/{NODE}/PLC"
+    assert ddeath.seq == (ndata.seq + 1) % 256 and not ddeath.metrics
+    time.sleep(0.3)  # six publish periods in STOP: no DDATA from a dead device
+    plc("run")
+    at, ndata = host.wait(state_is("RUN"), dead)
+    born, dbirth = host.kind("DBIRTH", at)
+    kinds = [topic.split("/")[2] for topic, _ in host.messages[dead:born]]
+    assert "DDATA" not in kinds and "NBIRTH" not in kinds  # the node stays born: one session
+    assert dbirth.seq == (ndata.seq + 1) % 256 and "COUNT" in metrics(dbirth)
+    host.kind("DDATA", born)
+
+
 def test_a_killed_runtime_leaves_its_will_ndeath_and_a_broker_restart_a_new_bdseq(tmp_path, broker):
     host = Host(broker)
     runtime = Runtime(tmp_path, broker)
@@ -335,6 +365,31 @@ def test_json_mode_publishes_retained_values_and_takes_writes(tmp_path, broker):
     assert status.communicate(timeout=90)[0].split() == [bench, "offline"]  # a clean stop says so
 
 
+def test_deadbands_come_from_the_hmi_catalogue_and_the_project_file_overrides_them(tmp_path, broker):
+    """COUNT moves every scan: its catalogue deadband (shown units, x 0.001) holds its topic; ECHO's
+    catalogue deadband would hold a write's echo too, but the project's [mqtt.deadband] says 0."""
+    (tmp_path / "bench.hmi.toml").write_text(
+        '[display."COUNT"]\nscale = 0.001\ndeadband = 1000\n[display."ECHO"]\ndeadband = 1000\n',
+        encoding="utf-8",
+    )
+    runtime = Runtime(tmp_path, broker, 'mode = "json"\n[mqtt.deadband]\nECHO = 0')
+    try:
+        bench = f"plclab/{NODE}"
+        echo = broker.sub(f"{bench}/ECHO", 5)
+        assert echo.stdout is not None
+        while echo.stdout.readline() not in (f"{bench}/ECHO 3.0\n", ""):  # a birth before the first scan: 0.0
+            pass
+        broker.pub(f"{bench}/SPEED/set", "2.5")
+        assert echo.stdout.readline() == f"{bench}/ECHO 5.0\n"
+        echo.kill()
+        echo.wait()
+        first = broker.sub(f"{bench}/COUNT", 1).communicate(timeout=90)[0]
+        time.sleep(0.3)  # six publish periods: COUNT moved on, within its deadband of 10^6 counts
+        assert broker.sub(f"{bench}/COUNT", 1).communicate(timeout=90)[0] == first
+    finally:
+        runtime.close()
+
+
 def test_the_mqtt_table_is_checked_key_by_key(tmp_path):
     (tmp_path / "main.st").write_text(PROGRAM, encoding="utf-8")
     path = tmp_path / "p.toml"
@@ -363,7 +418,7 @@ def test_the_demos_broker_has_a_password_of_its_own_and_no_anonymous_clients(tmp
     (tmp_path / "p.toml").write_text(text.replace("port = 1883", f"port = {port}"), encoding="utf-8")
     project = load_project(tmp_path / "p.toml")
     argv = demo_broker(project)
-    secret = tmp_path / "silva2013_mqtt.state" / "mqtt.password"
+    secret = tmp_path / "silva2013_mqtt.state" / "mqtt" / "password"
     assert argv is not None and (secret.stat().st_mode & 0o777) == 0o600
     password = secret.read_text().strip()
     assert len(password) >= 20 and demo_broker(project) == argv  # kept: made once
