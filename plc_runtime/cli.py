@@ -14,7 +14,7 @@ from design import cli as design_cli
 from hmi_web import cli as hmi_cli
 from plant_sim import cli as plant_cli
 from plc_runtime import __version__
-from plc_runtime.commands import check_exec, demo, design_check, grade, ladder, runtime_sim, tags
+from plc_runtime.commands import check_exec, classroom, demo, design_check, grade, ladder, runtime_sim, tags
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(title="commands", metavar="COMMAND")
     for register in (
         demo.register,
+        classroom.register,
         hmi_cli.register,
         ladder.register,
         plant_cli.register,

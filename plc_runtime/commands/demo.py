@@ -223,12 +223,12 @@ def _give_terminal(group: int) -> None:
         signal.signal(signal.SIGTTOU, previous)
 
 
-def _stop_asked(signum: int, frame: object) -> None:
+def stop_asked(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
 def run(args: argparse.Namespace) -> int:
-    signal.signal(signal.SIGTERM, _stop_asked)
+    signal.signal(signal.SIGTERM, stop_asked)
     procs: dict[str, subprocess.Popen] = {}
     with terminal_of_our_own():
         try:

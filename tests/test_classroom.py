@@ -1,0 +1,131 @@
+"""`plclab classroom`: N benches come up on their own ports, one dying leaves the rest, Ctrl-C stops all."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from pymodbus.client import ModbusTcpClient
+
+from plc_runtime.commands.classroom import BENCHES_FILE, ClassroomError, bench_names
+from plc_runtime.commands.demo import HOST, port_answers
+from plc_runtime.project import load_project
+from tests.conftest import REPO
+
+
+def copy_project(tmp_path: Path) -> Path:
+    """The shipped silva2013 bench in tmp_path, so nothing lands beside the shipped file."""
+    for path in (REPO / "ladder_programs").glob("silva2013.*"):
+        if path.is_file():
+            shutil.copy2(path, tmp_path / path.name)
+    return tmp_path / "silva2013.toml"
+
+
+def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> str:
+    """Everything printed until a line containing `text` (fails if the classroom exits or times out)."""
+    seen: list[str] = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            raise AssertionError(f"classroom exited with {proc.wait()}:\n{''.join(seen)}")
+        seen.append(line)
+        if text in line:
+            return "".join(seen)
+    raise AssertionError(f"no '{text}' within {timeout} s:\n{''.join(seen)}")
+
+
+def tag_server_answers(port: int) -> bool:
+    client = ModbusTcpClient(HOST, port=port, timeout=2)
+    try:
+        return client.connect() and not client.read_input_registers(0, count=1).isError()
+    finally:
+        client.close()
+
+
+def test_three_benches_answer_one_crash_leaves_the_others_and_ctrl_c_stops_all(tmp_path):
+    project = copy_project(tmp_path)
+    room = tmp_path / "room"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "plc_runtime.cli", "classroom", "--benches", "3", "--project", str(project),
+         "--names", "alice,bob,carol", "--dir", str(room)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    try:
+        table = wait_for_line(proc, "Press Ctrl-C to stop.", timeout=120)
+        listing = json.loads((room / BENCHES_FILE).read_text())
+        benches = {b["name"]: b for b in listing["benches"]}
+        assert list(benches) == ["alice", "bob", "carol"] and listing["host"] == HOST
+        ports = [b[k] for b in benches.values() for k in ("plant_port", "tag_server_port", "api_port")]
+        assert len(set(ports)) == 9
+        for bench in benches.values():
+            assert bench["status"] == "running"
+            assert f"{bench['name']:12s} {bench['plant_port']:6d} {bench['tag_server_port']:6d}" in table
+            assert bench["token_file"] in table and Path(bench["token_file"]).stat().st_mode & 0o077 == 0
+            assert load_project(bench["project_file"]).state == Path(bench["state_dir"])
+            assert tag_server_answers(bench["tag_server_port"]), bench["name"]
+        assert not (tmp_path / "silva2013.state").exists()  # each bench keeps its own state
+
+        os.kill(benches["bob"]["pids"]["runtime"], signal.SIGKILL)
+        wait_for_line(proc, "bench bob: runtime was killed by SIGKILL", timeout=30)
+        deadline = time.monotonic() + 15  # bob's plant is stopped with its runtime
+        while port_answers(benches["bob"]["plant_port"]) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not port_answers(benches["bob"]["plant_port"])
+        for name in ("alice", "carol"):
+            assert tag_server_answers(benches[name]["tag_server_port"]), name
+        after = {b["name"]: b["status"] for b in json.loads((room / BENCHES_FILE).read_text())["benches"]}
+        assert after == {"alice": "running", "bob": "runtime was killed by SIGKILL", "carol": "running"}
+
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, rest
+    assert "the benches stopped" in rest and "Traceback" not in table + rest
+    assert not any(port_answers(p) for p in ports)
+
+
+@pytest.mark.parametrize(
+    ("count", "names", "message"),
+    [
+        (0, None, "--benches: a classroom has 1 to 100 benches, got 0"),
+        (2, "alice", "--names: 1 names for 2 benches"),
+        (2, "alice,alice", "--names: two benches have the same name"),
+        (1, "../eve", "--names: '../eve' is not a name"),
+    ],
+)
+def test_a_wrong_bench_count_or_name_list_is_one_sentence(count, names, message):
+    with pytest.raises(ClassroomError, match=message.replace(".", r"\.")):
+        bench_names(count, names)
+
+
+def test_bench_names_default_and_given():
+    assert bench_names(2, None) == ["bench01", "bench02"]
+    assert bench_names(2, "alice, bob") == ["alice", "bob"]
+
+
+def test_a_port_in_use_under_base_port_is_refused_before_anything_starts(tmp_path, run_plclab):
+    """--base-port takes consecutive ports; one already listening stops the classroom with one sentence."""
+    with socket.socket() as busy:
+        busy.bind((HOST, 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        if port > 65000:
+            pytest.skip("the free port is too near the top for a base")
+        project, room = copy_project(tmp_path), tmp_path / "room"
+        result = run_plclab("classroom", "--benches", "2", "--base-port", str(port - 4),
+                            "--project", str(project), "--dir", str(room))  # fmt: skip
+    assert result.returncode == 2
+    assert "plclab classroom: --base-port: port " in result.stdout and "is already in use" in result.stdout
+    assert "Traceback" not in result.stdout + result.stderr
