@@ -52,6 +52,31 @@ services:
     ports:
       - "127.0.0.1:8080:8080"
 
+  # `docker compose --profile classroom up --scale bench=10`: ten benches, each a plant and a runtime
+  # in one container (`plclab classroom --benches 1`, docs/classroom.md). The plant stays on the
+  # container's loopback; the tag server (5021) and the API (5022) are published on free 127.0.0.1
+  # ports of the host: `docker compose port --index 3 bench 5021` says which.
+  bench:
+    profiles: [classroom]
+    build: .
+    image: plclab
+    command:
+      - classroom
+      - --benches
+      - "1"
+      - --base-port
+      - "5020"
+      - --names
+      - bench
+      - --host
+      - 0.0.0.0
+      - --dir
+      - /var/lib/plclab/classroom
+    restart: unless-stopped
+    ports:
+      - "127.0.0.1::5021"
+      - "127.0.0.1::5022"
+
   mosquitto:
     profiles: [mqtt]
     image: eclipse-mosquitto:2

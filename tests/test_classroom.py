@@ -63,7 +63,7 @@ def test_three_benches_answer_one_crash_leaves_the_others_and_ctrl_c_stops_all(t
         table = wait_for_line(proc, "Press Ctrl-C to stop.", timeout=120)
         listing = json.loads((room / BENCHES_FILE).read_text())
         benches = {b["name"]: b for b in listing["benches"]}
-        assert list(benches) == ["alice", "bob", "carol"] and listing["host"] == HOST
+        assert list(benches) == ["alice", "bob", "carol"] and listing["host"] == listing["plant_host"] == HOST
         ports = [b[k] for b in benches.values() for k in ("plant_port", "tag_server_port", "api_port")]
         assert len(set(ports)) == 9
         for bench in benches.values():

@@ -6,7 +6,20 @@ import re
 
 from plc_runtime import __version__
 
-COMMANDS = {"check", "classroom", "demo", "design", "exec", "grade", "hmi", "ladder", "plant", "runtime", "sim", "tags"}
+COMMANDS = {
+    "check",
+    "classroom",
+    "demo",
+    "design",
+    "exec",
+    "grade",
+    "hmi",
+    "ladder",
+    "plant",
+    "runtime",
+    "sim",
+    "tags",
+}
 
 
 def test_help_lists_every_command(run_plclab):

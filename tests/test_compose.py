@@ -93,3 +93,19 @@ def test_the_runtime_is_called_by_its_host_name():
     """The runtime binds 0.0.0.0, where its API answers to its own host name: the one the HMI uses."""
     services_ = load_compose()["services"]
     assert urlsplit(after(services_["hmi"]["command"], "--api")).hostname == services_["runtime"]["hostname"]
+
+
+def test_the_classroom_profiles_bench_scales_and_publishes_only_its_tag_server_and_api_on_loopback():
+    """`--scale bench=N` needs no fixed host port nor container name; the plant is not published."""
+    bench = load_compose()["services"]["bench"]
+    assert bench["profiles"] == ["classroom"] and bench["build"] == "." and "container_name" not in bench
+    command = [str(arg) for arg in bench["command"]]
+    args = build_parser().parse_args(command)
+    assert command[0] == "classroom" and args.benches == 1 and args.host == "0.0.0.0"
+    base = args.base_port
+    published = {}
+    for port in bench["ports"]:
+        address, host_port, container_port = port.split(":")
+        assert address == "127.0.0.1" and host_port == "", port  # a free host port per replica
+        published[int(container_port)] = port
+    assert set(published) == {base + 1, base + 2}  # tag server and API; the plant (base) stays inside

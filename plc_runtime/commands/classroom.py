@@ -89,6 +89,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--names", metavar="A,B,C", help="the trainees' names, one per bench (default bench01, bench02, ...)"
     )
     parser.add_argument(
+        "--host",
+        default=HOST,
+        metavar="H",
+        help=f"bind every bench's tag server and API to H ({HOST}; a lab network is 0.0.0.0 behind its "
+        "firewall); the plants stay on loopback",
+    )
+    parser.add_argument(
         "--dir",
         default=DEFAULT_DIR,
         metavar="DIR",
@@ -143,11 +150,11 @@ def choose_ports(count: int, base: int | None) -> list[tuple[int, int, int]]:
     return [(ports[3 * k], ports[3 * k + 1], ports[3 * k + 2]) for k in range(count)]
 
 
-def bench_project(project: Project, folder: Path, bench: Bench) -> None:
+def bench_project(project: Project, folder: Path, bench: Bench, host: str) -> None:
     """Write the bench's own project file into `folder`: the project with its programs copied beside
     it (once: a trainee's edited copy is kept), its state and retain files in the folder, its plant
-    device, tag server and API on the bench's loopback ports. [opcua] and [mqtt] are left out: their
-    port or client identity is one per host."""
+    device on a loopback port, its tag server and API on the bench's ports on `host`. [opcua] and
+    [mqtt] are left out: their port or client identity is one per host."""
     data = tomllib.loads(project.path.read_text(encoding="utf-8"))
     plant = plant_device(project)
     for device in data["devices"]:
@@ -164,8 +171,8 @@ def bench_project(project: Project, folder: Path, bench: Bench) -> None:
     data["state_dir"] = "state"
     if project.retain.file is not None:
         data["retain"]["file"] = project.retain.file.name
-    data["tags"] = {**data.get("tags", {}), "host": HOST, "port": bench.tag_server_port}
-    data["api"] = {**data.get("api", {}), "host": HOST, "port": bench.api_port}
+    data["tags"] = {**data.get("tags", {}), "host": host, "port": bench.tag_server_port}
+    data["api"] = {**data.get("api", {}), "host": host, "port": bench.api_port}
     data.pop("opcua", None)
     data.pop("mqtt", None)
     header = f"# Bench {bench.name} of a plclab classroom: {project.path.resolve()} on this bench's ports.\n"
@@ -191,14 +198,15 @@ def set_up(args: argparse.Namespace) -> tuple[Project, Path, list[Bench]]:
         bench = Bench(
             name, plant, tags, api, str(folder / project.path.name), str(state), str(state / API_TOKEN)
         )
-        bench_project(project, folder, bench)
+        bench_project(project, folder, bench, args.host)
         benches.append(bench)
     return project, root, benches
 
 
-def write_benches(root: Path, project: Project, benches: list[Bench]) -> None:
+def write_benches(root: Path, project: Project, host: str, benches: list[Bench]) -> None:
     """The benches file, replaced whole at each change of a bench's status."""
-    data = {"project": str(project.path.resolve()), "host": HOST, "benches": [asdict(b) for b in benches]}
+    data = {"project": str(project.path.resolve()), "host": host, "plant_host": HOST,
+            "benches": [asdict(b) for b in benches]}  # fmt: skip
     replace_file(root / BENCHES_FILE, (json.dumps(data, indent=2) + "\n").encode())
 
 
@@ -244,7 +252,7 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
                       if f"{bench.name} {box}" in procs}  # fmt: skip
         if bench.status == "starting":
             bench.status = "running"
-    write_benches(root, project, benches)
+    write_benches(root, project, args.host, benches)
     running = [b for b in benches if b.status == "running"]
     print(f"\nplclab classroom: {len(running)} of {len(benches)} benches running {project.path.name} "
           f"in {root} (benches file: {root / BENCHES_FILE})")  # fmt: skip
@@ -252,7 +260,7 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
     for b in benches:
         where = b.token_file if b.status == "running" else f"not running: {b.status}"
         print(f"  {b.name:12s} {b.plant_port:6d} {b.tag_server_port:6d} {b.api_port:6d}  {where}")
-    print(f"All on {HOST}. Press Ctrl-C to stop.\n", flush=True)
+    print(f"Tag servers and APIs on {args.host}, plants on {HOST}. Press Ctrl-C to stop.\n", flush=True)
     while running:
         for bench in list(running):
             ended = [box for box in ("plant", "runtime") if procs[f"{bench.name} {box}"].poll() is not None]
@@ -260,7 +268,7 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
                 box = ended[0]
                 bench.status = f"{box} {how_it_ended(procs[f'{bench.name} {box}'].returncode)}"
                 running.remove(bench)
-                write_benches(root, project, benches)
+                write_benches(root, project, args.host, benches)
                 print(f"plclab classroom: bench {bench.name}: {bench.status}; stopping its other box, "
                       "the other benches keep running", flush=True)  # fmt: skip
                 stop_all({k: p for k, p in procs.items() if k.startswith(f"{bench.name} ")})
