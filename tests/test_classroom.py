@@ -73,6 +73,7 @@ def test_three_benches_answer_one_crash_leaves_the_others_and_ctrl_c_stops_all(t
             assert load_project(bench["project_file"]).state == Path(bench["state_dir"])
             assert tag_server_answers(bench["tag_server_port"]), bench["name"]
         assert not (tmp_path / "silva2013.state").exists()  # each bench keeps its own state
+        assert len({Path(b["token_file"]).read_text() for b in benches.values()}) == 3
 
         os.kill(benches["bob"]["pids"]["runtime"], signal.SIGKILL)
         wait_for_line(proc, "bench bob: runtime was killed by SIGKILL", timeout=30)
