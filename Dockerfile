@@ -6,6 +6,7 @@ COPY plc_runtime ./plc_runtime
 COPY modbus_server ./modbus_server
 COPY plant_sim ./plant_sim
 COPY hmi_web ./hmi_web
+COPY design ./design
 RUN pip install --no-cache-dir .
 COPY ladder_programs ./ladder_programs
 ENTRYPOINT ["plclab"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import PurePosixPath
 from urllib.parse import urlsplit
 
@@ -109,3 +110,13 @@ def test_the_classroom_profiles_bench_scales_and_publishes_only_its_tag_server_a
         assert address == "127.0.0.1" and host_port == "", port  # a free host port per replica
         published[int(container_port)] = port
     assert set(published) == {base + 1, base + 2}  # tag server and API; the plant (base) stays inside
+
+
+def test_the_image_holds_every_package_the_plclab_command_imports():
+    """`pip install .` in the image installs only the packages the Dockerfile copied in before it."""
+    include = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    packages = {pattern.rstrip("*") for pattern in include["include"]}
+    dockerfile = (REPO / "Dockerfile").read_text().splitlines()
+    install = next(k for k, line in enumerate(dockerfile) if line.startswith("RUN pip install"))
+    copied = {line.split()[1] for line in dockerfile[:install] if line.startswith("COPY ")}
+    assert packages <= copied, packages - copied
