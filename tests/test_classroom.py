@@ -101,7 +101,7 @@ def test_three_benches_answer_one_crash_leaves_the_others_and_ctrl_c_stops_all(t
     ("count", "names", "message"),
     [
         (0, None, "--benches: a classroom has 1 to 100 benches, got 0"),
-        (2, "alice", "--names: 1 names for 2 benches"),
+        (2, "alice", "--names: 2 benches need 2 names, got 1"),
         (2, "alice,alice", "--names: two benches have the same name"),
         (1, "../eve", "--names: '../eve' is not a name"),
     ],
@@ -114,6 +114,19 @@ def test_a_wrong_bench_count_or_name_list_is_one_sentence(count, names, message)
 def test_bench_names_default_and_given():
     assert bench_names(2, None) == ["bench01", "bench02"]
     assert bench_names(2, "alice, bob") == ["alice", "bob"]
+
+
+def test_a_project_without_a_plant_device_is_one_sentence_and_makes_no_folder(tmp_path, run_plclab):
+    (tmp_path / "p.st").write_text("PROGRAM p VAR a : INT; END_VAR a := a + 1; END_PROGRAM\n")
+    (tmp_path / "p.toml").write_text('name = "p"\nprograms = ["p.st"]\n')
+    result = run_plclab("classroom", "--benches", "2", "--project", str(tmp_path / "p.toml"),
+                        "--dir", str(tmp_path / "room"))  # fmt: skip
+    assert result.returncode == 2 and not (tmp_path / "room").exists()
+    said = (
+        f"plclab classroom: {tmp_path / 'p.toml'}: devices: a bench's runtime needs the plant as a device\n"
+    )
+    assert result.stdout == said
+    assert result.stderr == ""
 
 
 def test_a_port_in_use_under_base_port_is_refused_before_anything_starts(tmp_path, run_plclab):

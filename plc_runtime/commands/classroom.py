@@ -112,7 +112,7 @@ def bench_names(count: int, names: str | None) -> list[str]:
         return [f"bench{k + 1:02d}" for k in range(count)]
     chosen = [n.strip() for n in names.split(",")]
     if len(chosen) != count:
-        raise ClassroomError(f"--names: {len(chosen)} names for {count} benches")
+        raise ClassroomError(f"--names: {count} benches need {count} names, got {len(chosen)}")
     for name in chosen:
         if not NAME.fullmatch(name):
             raise ClassroomError(
@@ -190,9 +190,11 @@ def set_up(args: argparse.Namespace) -> tuple[Project, Path, list[Bench]]:
     """The classroom folder with one folder per bench, each bench's project file written in it."""
     names = bench_names(args.benches, args.names)
     project = load_project(args.project)
+    plant_device(project)
+    ports = choose_ports(args.benches, args.base_port)
     root = open_state(Path(args.dir).resolve())  # private: it holds every bench's API token
     benches = []
-    for name, (plant, tags, api) in zip(names, choose_ports(args.benches, args.base_port), strict=True):
+    for name, (plant, tags, api) in zip(names, ports, strict=True):
         folder = open_state(root / name)
         state = folder / "state"
         bench = Bench(
