@@ -42,7 +42,7 @@ from plc_runtime.statedir import API_TOKEN, StateDirError, open_state, replace_f
 DEFAULT_DIR = "classroom"
 BENCHES_FILE = "benches.json"
 MAX_BENCHES = 100
-START_TIMEOUT_S = 60.0  # a runtime compiles its programs before its API answers; 30 of them share the CPUs
+START_TIMEOUT_S = 120.0  # a runtime compiles its programs before its API answers; 30 of them share the CPUs
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # a trainee's name is also a folder's
 
 
