@@ -53,9 +53,9 @@ services:
       - "127.0.0.1:8080:8080"
 
   # `docker compose --profile classroom up --scale bench=10`: ten benches, each a plant and a runtime
-  # in one container (`plclab classroom --benches 1`, docs/classroom.md). The plant stays on the
-  # container's loopback; the tag server (5021) and the API (5022) are published on free 127.0.0.1
-  # ports of the host: `docker compose port --index 3 bench 5021` says which.
+  # in one container (`plclab classroom --benches 1`, docs/classroom.md) on free ports of the host's
+  # loopback (host network: the API answers to the address and port its clients use). Bench 3's
+  # ports and token: `docker compose exec --index 3 bench cat /var/lib/plclab/classroom/benches.json`.
   bench:
     profiles: [classroom]
     build: .
@@ -64,18 +64,12 @@ services:
       - classroom
       - --benches
       - "1"
-      - --base-port
-      - "5020"
       - --names
       - bench
-      - --host
-      - 0.0.0.0
       - --dir
       - /var/lib/plclab/classroom
+    network_mode: host
     restart: unless-stopped
-    ports:
-      - "127.0.0.1::5021"
-      - "127.0.0.1::5022"
 
   mosquitto:
     profiles: [mqtt]

@@ -34,9 +34,10 @@ def test_three_services_from_one_dockerfile():
 
 
 def test_ports_published_on_loopback_only():
+    """A service on the host's network publishes nothing: its command binds loopback (tested below)."""
     for name, svc in load_compose()["services"].items():
-        assert svc["ports"], name
-        for port in svc["ports"]:
+        assert svc.get("ports") or svc.get("network_mode") == "host", name
+        for port in svc.get("ports", []):
             assert port.startswith("127.0.0.1:"), (name, port)
 
 
@@ -96,20 +97,15 @@ def test_the_runtime_is_called_by_its_host_name():
     assert urlsplit(after(services_["hmi"]["command"], "--api")).hostname == services_["runtime"]["hostname"]
 
 
-def test_the_classroom_profiles_bench_scales_and_publishes_only_its_tag_server_and_api_on_loopback():
-    """`--scale bench=N` needs no fixed host port nor container name; the plant is not published."""
+def test_the_classroom_profiles_bench_scales_on_the_hosts_loopback():
+    """`--scale bench=N` needs no fixed port nor container name: each bench takes free loopback ports."""
     bench = load_compose()["services"]["bench"]
     assert bench["profiles"] == ["classroom"] and bench["build"] == "." and "container_name" not in bench
+    assert bench["network_mode"] == "host" and "ports" not in bench
     command = [str(arg) for arg in bench["command"]]
     args = build_parser().parse_args(command)
-    assert command[0] == "classroom" and args.benches == 1 and args.host == "0.0.0.0"
-    base = args.base_port
-    published = {}
-    for port in bench["ports"]:
-        address, host_port, container_port = port.split(":")
-        assert address == "127.0.0.1" and host_port == "", port  # a free host port per replica
-        published[int(container_port)] = port
-    assert set(published) == {base + 1, base + 2}  # tag server and API; the plant (base) stays inside
+    assert command[0] == "classroom" and args.benches == 1
+    assert args.host == "127.0.0.1" and args.base_port is None  # free ports, on loopback only
 
 
 def test_the_image_holds_every_package_the_plclab_command_imports():
