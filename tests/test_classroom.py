@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from pymodbus.client import ModbusTcpClient
 
-from plc_runtime.commands.classroom import BENCHES_FILE, ClassroomError, bench_names
+from plc_runtime.commands.classroom import BENCHES_FILE, Bench, ClassroomError, bench_names, bench_project
 from plc_runtime.commands.demo import HOST, port_answers
 from plc_runtime.project import load_project
 from tests.conftest import REPO
@@ -143,3 +143,21 @@ def test_a_port_in_use_under_base_port_is_refused_before_anything_starts(tmp_pat
     assert result.returncode == 2
     assert "plclab classroom: --base-port: port " in result.stdout and "is already in use" in result.stdout
     assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_a_benchs_project_is_the_project_on_its_ports_and_keeps_the_trainees_program(tmp_path):
+    """Its plant device, tag server, API, state and retain are the bench's; an edited program stays."""
+    project = load_project(copy_project(tmp_path))
+    folder = tmp_path / "alice"
+    folder.mkdir()
+    bench = Bench("alice", 20000, 20001, 20002, str(folder / "silva2013.toml"), str(folder / "state"), "")
+    bench_project(project, folder, bench, "0.0.0.0")
+    own = load_project(bench.project_file)
+    assert (own.device("plant").host, own.device("plant").port) == (HOST, 20000)
+    assert (own.tags.host, own.tags.port, own.api.host, own.api.port) == ("0.0.0.0", 20001, "0.0.0.0", 20002)
+    assert own.state == folder / "state" and own.retain.file == folder / "silva2013.retain.json"
+    assert own.programs == (folder / "silva2013.st",) and own.tags.writable == project.tags.writable
+    (folder / "silva2013.st").write_text("(* alice's work *)\n")
+    bench_project(project, folder, bench, HOST)  # the next lesson
+    assert (folder / "silva2013.st").read_text() == "(* alice's work *)\n"
+    assert load_project(bench.project_file).tags.host == HOST
