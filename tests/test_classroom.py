@@ -161,3 +161,27 @@ def test_a_benchs_project_is_the_project_on_its_ports_and_keeps_the_trainees_pro
     bench_project(project, folder, bench, HOST)  # the next lesson
     assert (folder / "silva2013.st").read_text() == "(* alice's work *)\n"
     assert load_project(bench.project_file).tags.host == HOST
+
+
+def test_host_binds_the_tag_servers_and_apis_there_and_the_plants_stay_on_loopback(tmp_path):
+    """--host 127.0.0.2 (an address that is not 127.0.0.1): the bench is waited for and reached there."""
+    room = tmp_path / "room"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "plc_runtime.cli", "classroom", "--benches", "1", "--host", "127.0.0.2",
+         "--project", str(copy_project(tmp_path)), "--dir", str(room)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    try:
+        wait_for_line(proc, "Press Ctrl-C to stop.", timeout=120)
+        [bench] = json.loads((room / BENCHES_FILE).read_text())["benches"]
+        assert bench["status"] == "running"
+        assert port_answers(bench["tag_server_port"], "127.0.0.2")
+        assert not port_answers(bench["tag_server_port"], HOST)
+        assert port_answers(bench["plant_port"], HOST) and not port_answers(bench["plant_port"], "127.0.0.2")
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, rest

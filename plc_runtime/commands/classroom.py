@@ -242,13 +242,14 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
         procs[f"{bench.name} plant"] = subprocess.Popen(
             [*cli, *plant], stdin=subprocess.DEVNULL, process_group=0
         )
-    _wait_started(benches, procs, "plant", lambda b: b.plant_port)
+    _wait_started(benches, procs, "plant", lambda b: b.plant_port, HOST)
     for bench in benches:
         if bench.status != "starting":
             continue
         runtime = [*cli, "runtime", "--project", bench.project_file]
         procs[f"{bench.name} runtime"] = subprocess.Popen(runtime, stdin=subprocess.DEVNULL, process_group=0)
-    _wait_started(benches, procs, "runtime", lambda b: b.api_port)
+    reach = HOST if args.host in ("0.0.0.0", "::") else args.host  # all addresses: loopback is one
+    _wait_started(benches, procs, "runtime", lambda b: b.api_port, reach)
     for bench in benches:
         bench.pids = {box: procs[f"{bench.name} {box}"].pid for box in ("plant", "runtime")
                       if f"{bench.name} {box}" in procs}  # fmt: skip
@@ -280,15 +281,19 @@ def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen
 
 
 def _wait_started(
-    benches: list[Bench], procs: dict[str, subprocess.Popen], box: str, port: Callable[[Bench], int]
+    benches: list[Bench],
+    procs: dict[str, subprocess.Popen],
+    box: str,
+    port: Callable[[Bench], int],
+    host: str,
 ) -> None:
-    """Wait for each starting bench's `box` to answer on its port; a bench whose box does not is
+    """Wait for each starting bench's `box` to answer on host:its port; a bench whose box does not is
     reported, marked with why and its boxes stopped, and the others go on."""
     for bench in benches:
         if bench.status != "starting":
             continue
         proc = procs[f"{bench.name} {box}"]
-        if not wait_for_port(port(bench), START_TIMEOUT_S, proc):
+        if not wait_for_port(port(bench), START_TIMEOUT_S, proc, host):
             bench.status = f"{box} did not start" + (
                 f" ({how_it_ended(proc.returncode)})" if proc.poll() is not None else ""
             )

@@ -149,22 +149,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=run)
 
 
-def port_answers(port: int) -> bool:
-    """True when something listens on HOST:port."""
+def port_answers(port: int, host: str = HOST) -> bool:
+    """True when something listens on host:port."""
     try:
-        with socket.create_connection((HOST, port), timeout=0.2):
+        with socket.create_connection((host, port), timeout=0.2):
             return True
     except OSError:
         return False
 
 
-def wait_for_port(port: int, timeout: float, proc: subprocess.Popen) -> bool:
-    """True once something listens on HOST:port; False if the process died or time ran out."""
+def wait_for_port(port: int, timeout: float, proc: subprocess.Popen, host: str = HOST) -> bool:
+    """True once something listens on host:port; False if the process died or time ran out."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             return False
-        if port_answers(port):
+        if port_answers(port, host):
             return True
         time.sleep(0.1)
     return False
