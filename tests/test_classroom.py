@@ -185,3 +185,12 @@ def test_host_binds_the_tag_servers_and_apis_there_and_the_plants_stay_on_loopba
             proc.kill()
             proc.wait()
     assert proc.returncode == 0, rest
+
+
+def test_a_missing_program_is_one_sentence_naming_the_project_and_the_file(tmp_path):
+    project = copy_project(tmp_path)
+    (tmp_path / "silva2013.st").unlink()
+    bench = Bench("alice", 20000, 20001, 20002, str(tmp_path / "alice.toml"), str(tmp_path / "state"), "")
+    missing = tmp_path / "silva2013.st"
+    with pytest.raises(ClassroomError, match=f"^{project}: programs: {missing}: No such file or directory$"):
+        bench_project(load_project(project), tmp_path / "alice", bench, HOST)

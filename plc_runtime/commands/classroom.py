@@ -165,7 +165,10 @@ def bench_project(project: Project, folder: Path, bench: Bench, host: str) -> No
         if program.name in copies:
             raise ClassroomError(f"{project.path}: programs: two programs are named {program.name}")
         if not (folder / program.name).exists():  # a trainee's program from an earlier lesson stays
-            shutil.copy2(program, folder / program.name)
+            try:
+                shutil.copy2(program, folder / program.name)
+            except OSError as err:
+                raise ClassroomError(f"{project.path}: programs: {program}: {err.strerror or err}") from None
         copies.append(program.name)
     data["programs"] = copies
     data["state_dir"] = "state"
