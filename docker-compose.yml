@@ -54,6 +54,25 @@ services:
     ports:
       - "127.0.0.1:8080:8080"
 
+  # `docker compose --profile classroom up --scale bench=10`: ten benches, each a plant and a runtime
+  # in one container (`plclab classroom --benches 1`, docs/classroom.md) on free ports of the host's
+  # loopback (host network: the API answers to the address and port its clients use). Bench 3's
+  # ports and token: `docker compose exec --index 3 bench cat /var/lib/plclab/classroom/benches.json`.
+  bench:
+    profiles: [classroom]
+    build: .
+    image: plclab
+    command:
+      - classroom
+      - --benches
+      - "1"
+      - --names
+      - bench
+      - --dir
+      - /var/lib/plclab/classroom
+    network_mode: host
+    restart: unless-stopped
+
   mosquitto:
     profiles: [mqtt]
     image: eclipse-mosquitto:2

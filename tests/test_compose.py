@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import PurePosixPath
 from urllib.parse import urlsplit
 
@@ -34,8 +35,9 @@ def test_three_services_from_one_dockerfile():
 
 
 def test_ports_published_on_loopback_only():
+    """A service on the host's network publishes nothing: its command binds loopback (tested below)."""
     for name, svc in load_compose()["services"].items():
-        assert svc.get("ports") or "profiles" in svc, name  # the bench's three are reached from the host
+        assert svc.get("ports") or "profiles" in svc or svc.get("network_mode") == "host", name
         for port in svc.get("ports", []):
             assert port.startswith("127.0.0.1:"), (name, port)
 
@@ -119,3 +121,24 @@ def test_the_mqtt_profiles_runtime_publishes_to_the_compose_broker_with_its_secr
     assert device in runtime["depends_on"] and device in services_ and device not in bench_services()
     assert services_[device]["profiles"] == ["mqtt"]
     assert "'.[mqtt]'" in (REPO / "Dockerfile").read_text()  # the image has paho-mqtt and protobuf
+
+
+def test_the_classroom_profiles_bench_scales_on_the_hosts_loopback():
+    """`--scale bench=N` needs no fixed port nor container name: each bench takes free loopback ports."""
+    bench = load_compose()["services"]["bench"]
+    assert bench["profiles"] == ["classroom"] and bench["build"] == "." and "container_name" not in bench
+    assert bench["network_mode"] == "host" and "ports" not in bench
+    command = [str(arg) for arg in bench["command"]]
+    args = build_parser().parse_args(command)
+    assert command[0] == "classroom" and args.benches == 1
+    assert args.host == "127.0.0.1" and args.base_port is None  # free ports, on loopback only
+
+
+def test_the_image_holds_every_package_the_plclab_command_imports():
+    """`pip install .` in the image installs only the packages the Dockerfile copied in before it."""
+    include = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    packages = {pattern.rstrip("*") for pattern in include["include"]}
+    dockerfile = (REPO / "Dockerfile").read_text().splitlines()
+    install = next(k for k, line in enumerate(dockerfile) if line.startswith("RUN pip install"))
+    copied = {line.split()[1] for line in dockerfile[:install] if line.startswith("COPY ")}
+    assert packages <= copied, packages - copied
