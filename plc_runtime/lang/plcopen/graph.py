@@ -20,7 +20,7 @@ from plc_runtime.lang.functions import lookup
 from plc_runtime.lang.nesting import MAX_EXPRESSION_DEPTH
 from plc_runtime.lang.plcopen.tree import Node
 
-_SIDE_EFFECTS = ("coil", "outVariable", "block")
+_SIDE_EFFECTS = ("coil", "outVariable", "inOutVariable", "block")
 # FBD operator blocks, which ST writes as operators (extensible: IN1 op IN2 op ...)
 _OPERATORS = {
     "ADD": "+",
@@ -140,6 +140,9 @@ class Graph:
 
     def output(self, node: Node, formal: str) -> ast.Expr:
         key = node.attrs.get("localId", "")
+        if node.tag == "inOutVariable":  # the variable, once its input is stored: feedback reads it
+            self.emit(node)
+            return self.variable(node, "negatedOut")
         if key in self.active:
             self.diags.error(
                 node.span, f"<{node.tag}> {key} feeds itself through a loop of connections", "E120"
@@ -160,9 +163,8 @@ class Graph:
         span, tag = node.span, node.tag
         if tag == "leftPowerRail":
             return _true(span)
-        if tag in ("inVariable", "inOutVariable"):
-            value = self.expr(node.need_child("expression").content(), span)
-            return ast.Unary(span, "NOT", value) if node.attrs.get("negated") == "true" else value
+        if tag == "inVariable":
+            return self.variable(node, "negated")
         if tag == "contact":
             power = self.into(node.child("connectionPointIn"), span)
             contact = self.contact(node)
@@ -182,6 +184,11 @@ class Graph:
             return self.kept(node) if formal == "ENO" else self.function_output(node)
         self.diags.error(span, f"<{tag}> cannot drive a connection here", "E120")
         return _false(span)
+
+    def variable(self, node: Node, negated: str) -> ast.Expr:
+        """The expression of an in- or in-out variable, NOT when its `negated` attribute says so."""
+        value = self.expr(node.need_child("expression").content(), node.span)
+        return ast.Unary(node.span, "NOT", value) if node.attrs.get(negated) == "true" else value
 
     def kept(self, node: Node) -> ast.Expr:
         """The power out of a coil or an ENO: as it was when the element ran (TRUE on the rail)."""
@@ -209,16 +216,21 @@ class Graph:
 
     def contact_value(self, node: Node) -> ast.Expr:
         span = node.span
-        var = self.expr(node.need_child("variable").content(), span)
-        edge = node.attrs.get("edge", "none")
-        if edge in ("rising", "falling"):
-            name = f"_EDGE{len(self.edges) + 1}"
-            kind = "R_TRIG" if edge == "rising" else "F_TRIG"
-            self.edges.append(ast.VarDecl(name, ast.NamedType(kind, span), None, None, span))
-            call = ast.Call(span, ast.Name(span, name), [ast.Arg("CLK", var, False, span)])
-            self.out.append(ast.CallStmt(span, call))
-            var = ast.Member(span, ast.Name(span, name), "Q")
+        var = self.edge(node, self.expr(node.need_child("variable").content(), span))
         return ast.Unary(span, "NOT", var) if node.attrs.get("negated") == "true" else var
+
+    def edge(self, node: Node, value: ast.Expr) -> ast.Expr:
+        """`value` through a hidden R_TRIG/F_TRIG `_EDGE<n>` when `node` has `edge="rising/falling"`
+        (a contact, or a block's input), called where the value is first read."""
+        edge, span = node.attrs.get("edge", "none"), node.span
+        if edge not in ("rising", "falling"):
+            return value
+        name = f"_EDGE{len(self.edges) + 1}"
+        kind = "R_TRIG" if edge == "rising" else "F_TRIG"
+        self.edges.append(ast.VarDecl(name, ast.NamedType(kind, span), None, None, span))
+        call = ast.Call(span, ast.Name(span, name), [ast.Arg("CLK", value, False, span)])
+        self.out.append(ast.CallStmt(span, call))
+        return ast.Member(span, ast.Name(span, name), "Q")
 
     # ---- blocks -------------------------------------------------------------------------------
 
@@ -236,6 +248,7 @@ class Graph:
             value = self.into(point, var.span)
             if var.attrs.get("negated") == "true":
                 value = ast.Unary(var.span, "NOT", value)
+            value = self.edge(var, value)
             if formal == "EN":
                 enable = value
             else:
@@ -307,6 +320,8 @@ class Graph:
                     self.run_function(node)
             elif node.tag == "outVariable":
                 self.assign(node)
+            elif node.tag == "inOutVariable":
+                self.store(node)
             else:
                 self.coil(node)
         finally:
@@ -358,6 +373,16 @@ class Graph:
         power = self.into(node.child("connectionPointIn"), span)
         target = self.expr(node.need_child("expression").content(), span)
         self.out.append(ast.Assign(span, target, power))
+
+    def store(self, node: Node) -> None:
+        """An in-out variable wired on its input: `var := in` (NOT in with `negatedIn`), then read."""
+        point = node.child("connectionPointIn")
+        if point is None or not point.all("connection"):
+            return
+        span = node.span
+        power = self.into(point, span)
+        value = ast.Unary(span, "NOT", power) if node.attrs.get("negatedIn") == "true" else power
+        self.out.append(ast.Assign(span, self.variable(node, ""), value))
 
     def coil(self, node: Node) -> None:
         span = node.span

@@ -1,0 +1,131 @@
+"""Constructs found in Beremiz's example projects (docs/plcopen.md, Beremiz's examples).
+
+The fixtures are written here, each modelled on one construct as Beremiz saves it: an FBD
+`inOutVariable` wired on both sides, an `edge` on a block's input, and the blocks and types of
+Beremiz's own libraries, which are refused by name as extensions, not IEC 61131-3.
+"""
+
+from __future__ import annotations
+
+from plc_runtime.lang import plcopen
+from plc_runtime.lang.compiler import analyse
+from plc_runtime.loader import load_sources
+from plc_runtime.stdlib import LIBRARY
+
+
+def project(interface: str, fbd: str, extra_pous: str = "") -> str:
+    """One PROGRAM `main` with an FBD body, run by a task, in the shape Beremiz saves it."""
+    return f"""<?xml version='1.0' encoding='utf-8'?>
+<project xmlns="http://www.plcopen.org/xml/tc6_0201" xmlns:xhtml="http://www.w3.org/1999/xhtml">
+  <fileHeader companyName="plclab" productName="plclab" productVersion="1"
+    creationDateTime="2026-01-01T00:00:00"/>
+  <contentHeader name="bench"/>
+  <types>
+    <dataTypes/>
+    <pous>
+      <pou name="main" pouType="program">
+        <interface>
+          <localVars>
+{interface}
+          </localVars>
+        </interface>
+        <body>
+          <FBD>
+{fbd}
+          </FBD>
+        </body>
+      </pou>
+{extra_pous}
+    </pous>
+  </types>
+  <instances>
+    <configurations>
+      <configuration name="config">
+        <resource name="resource1">
+          <task name="task0" priority="0" interval="T#20ms">
+            <pouInstance name="instance0" typeName="main"/>
+          </task>
+        </resource>
+      </configuration>
+    </configurations>
+  </instances>
+</project>
+"""
+
+
+def var(name: str, kind: str) -> str:
+    inner = f"<{kind}/>" if kind.isupper() else f'<derived name="{kind}"/>'
+    return f'<variable name="{name}"><type>{inner}</type></variable>'
+
+
+def wire(ref: str, formal: str = "") -> str:
+    pin = f' formalParameter="{formal}"' if formal else ""
+    return f'<connectionPointIn><connection refLocalId="{ref}"{pin}/></connectionPointIn>'
+
+
+OUT = "<connectionPointOut/>"
+
+# a toggle: x feeds NOT, whose output is stored back into x (an in-out variable), then copied to y
+TOGGLE = project(
+    var("x", "BOOL") + var("y", "BOOL"),
+    f"""
+<block localId="7" typeName="NOT"><position x="180" y="40"/>
+  <inputVariables><variable formalParameter="IN">{wire("3")}</variable></inputVariables>
+  <inOutVariables/>
+  <outputVariables><variable formalParameter="OUT">{OUT}</variable></outputVariables>
+</block>
+<inOutVariable localId="3" negatedIn="false" negatedOut="false"><position x="30" y="40"/>
+  {wire("7", "OUT")}{OUT}<expression>x</expression>
+</inOutVariable>
+<outVariable localId="8"><position x="300" y="40"/>{wire("3")}<expression>y</expression></outVariable>
+""",
+)
+
+# a level-sensitive counter FB whose input is drawn with edge="rising"
+COUNTER = """
+<pou name="Count" pouType="functionBlock">
+  <interface>
+    <inputVars>{}</inputVars>
+    <outputVars>{}</outputVars>
+  </interface>
+  <body><ST><xhtml:p><![CDATA[IF IN THEN N := N + 1; END_IF;]]></xhtml:p></ST></body>
+</pou>
+""".format(var("IN", "BOOL"), var("N", "INT"))
+EDGED = project(
+    var("go", "BOOL") + var("c", "Count") + var("n", "INT"),
+    f"""
+<inVariable localId="1"><position x="10" y="40"/>{OUT}<expression>go</expression></inVariable>
+<block localId="2" typeName="Count" instanceName="c"><position x="100" y="40"/>
+  <inputVariables><variable formalParameter="IN" edge="rising">{wire("1")}</variable></inputVariables>
+  <inOutVariables/>
+  <outputVariables><variable formalParameter="N">{OUT}</variable></outputVariables>
+</block>
+<outVariable localId="3"><position x="300" y="40"/>{wire("2", "N")}<expression>n</expression></outVariable>
+""",
+    COUNTER,
+)
+
+
+def reexported(source: str) -> str:
+    units, _, diags = analyse({"p.xml": source}, LIBRARY)
+    assert not diags, [d.message for d in diags]
+    return plcopen.export(units, LIBRARY)
+
+
+def test_an_in_out_variable_wired_on_its_input_stores_it_and_passes_it_on():
+    for source in (TOGGLE, reexported(TOGGLE)):
+        plc = load_sources({"p.xml": source}, LIBRARY).instantiate()
+        seen = []
+        for _ in range(4):
+            plc.scan(0)
+            seen.append((plc.read("instance0.x"), plc.read("instance0.y")))
+        assert seen == [(True, True), (False, False), (True, True), (False, False)]
+
+
+def test_an_edge_on_a_block_input_passes_only_the_rising_edge():
+    for source in (EDGED, reexported(EDGED)):
+        plc = load_sources({"p.xml": source}, LIBRARY).instantiate()
+        for go in (True, True, True, False, True, True):
+            plc.write("instance0.go", go)
+            plc.scan(0)
+        assert plc.read("instance0.n") == 2
