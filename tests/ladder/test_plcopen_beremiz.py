@@ -8,7 +8,7 @@ Beremiz's own libraries, which are refused by name as extensions, not IEC 61131-
 from __future__ import annotations
 
 from plc_runtime.lang import plcopen
-from plc_runtime.lang.compiler import analyse
+from plc_runtime.lang.compiler import analyse, diagnose
 from plc_runtime.loader import load_sources
 from plc_runtime.stdlib import LIBRARY
 
@@ -129,3 +129,16 @@ def test_an_edge_on_a_block_input_passes_only_the_rising_edge():
             plc.write("instance0.go", go)
             plc.scan(0)
         assert plc.read("instance0.n") == 2
+
+
+def test_zero_and_one_initialise_a_bool_as_iec_boolean_literals():
+    init = '<initialValue><simpleValue value="{}"/></initialValue>'
+    decls = (
+        f'<variable name="on"><type><BOOL/></type>{init.format(1)}</variable>'
+        f'<variable name="off"><type><BOOL/></type>{init.format(0)}</variable>'
+    )
+    plc = load_sources({"p.xml": project(decls, "")}, LIBRARY).instantiate()
+    assert (plc.read("instance0.on"), plc.read("instance0.off")) == (True, False)
+    bad = f'<variable name="two"><type><BOOL/></type>{init.format(2)}</variable>'
+    [error] = diagnose({"p.xml": project(bad, "")}, LIBRARY)
+    assert "cannot initialise an integer literal to BOOL" in error.message and error.line == 12

@@ -385,6 +385,9 @@ def init_value(ctx: Context, init: ast.Initializer, t: Type, span: Span) -> Any:
         return _array_init(ctx, init, t)
     if isinstance(init, ast.StructInit):
         return _struct_init(ctx, init, t)
+    bit = init.value if isinstance(init, ast.Literal) and type(init.value) is int else None
+    if bit in (0, 1) and is_kind(t, "BOOL"):  # IEC 61131-3: 0 and 1 are Boolean literals
+        return bool(bit)
     vt = expressions.expr(ctx, init)
     assignability.check(ctx, t, init, vt, init.span, "initialise")
     value = constants.value(init)
