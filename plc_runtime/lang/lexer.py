@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from plc_runtime.lang.diagnostics import Diagnostics, Span
+from plc_runtime.lang.extensions import INLINE_C
 from plc_runtime.lang.values import TIME_UNITS, parse_date
 
 KEYWORDS = frozenset(
@@ -189,6 +190,16 @@ def tokenize(source: str, path: str, diags: Diagnostics) -> list[Token]:
         if source.startswith("//", i):
             end = source.find("\n", i)
             i = n if end < 0 else end
+            continue
+        if source.startswith("{{", i):
+            end = source.find("}}", i)
+            diags.error(span_at(i), INLINE_C, "E005")
+            if end < 0:
+                break
+            for k in range(i, end):
+                if source[k] == "\n":
+                    line, line_start = line + 1, k + 1
+            i = end + 2
             continue
         if c == "{":
             end = source.find("}", i)

@@ -54,7 +54,7 @@ def project(interface: str, fbd: str, extra_pous: str = "") -> str:
 
 
 def var(name: str, kind: str) -> str:
-    inner = f"<{kind}/>" if kind.isupper() else f'<derived name="{kind}"/>'
+    inner = f"<{kind}/>" if kind in ("BOOL", "INT") else f'<derived name="{kind}"/>'
     return f'<variable name="{name}"><type>{inner}</type></variable>'
 
 
@@ -142,3 +142,42 @@ def test_zero_and_one_initialise_a_bool_as_iec_boolean_literals():
     bad = f'<variable name="two"><type><BOOL/></type>{init.format(2)}</variable>'
     [error] = diagnose({"p.xml": project(bad, "")}, LIBRARY)
     assert "cannot initialise an integer literal to BOOL" in error.message and error.line == 12
+
+
+PY_EVAL = project(
+    var("py1", "python_eval") + var("label", "HMI_STRING") + var("b", "BOOL"),
+    f"""
+<inVariable localId="1"><position x="10" y="40"/>{OUT}<expression>b</expression></inVariable>
+<inVariable localId="2"><position x="10" y="80"/>{OUT}<expression>'print(1)'</expression></inVariable>
+<block localId="3" typeName="python_eval" instanceName="py1"><position x="100" y="40"/>
+  <inputVariables>
+    <variable formalParameter="TRIG">{wire("1")}</variable>
+    <variable formalParameter="CODE">{wire("2")}</variable>
+  </inputVariables>
+  <inOutVariables/>
+  <outputVariables><variable formalParameter="ACK">{OUT}</variable></outputVariables>
+</block>
+""",
+)
+
+
+def test_beremiz_extension_blocks_are_refused_once_each_by_name_and_place():
+    found = [f"{d.line}:{d.col}: {d.message}" for d in diagnose({"p.xml": PY_EVAL}, LIBRARY)]
+    assert found == [
+        "12:28: 'PYTHON_EVAL' belongs to Beremiz's py_ext (Python) extension, not IEC 61131-3, "
+        "and plclab does not run it",
+        "12:104: 'HMI_STRING' belongs to Beremiz's SVGHMI extension, not IEC 61131-3, "
+        "and plclab does not run it",
+    ]
+
+
+def test_beremiz_inline_c_and_library_functions_in_st_are_refused_at_their_place():
+    st = (
+        "PROGRAM P\nVAR x : BOOL; s : STRING; END_VAR\n"
+        '{{ printf("%d", 1); }}\ns := GetBoolString(x);\nEND_PROGRAM\n'
+    )
+    found = [f"{d.line}:{d.col}: {d.message}" for d in diagnose({"p.st": st}, LIBRARY)]
+    assert found == [
+        "3:1: '{{ ... }}' is Beremiz's inline C code, not IEC 61131-3, and plclab does not run it",
+        "4:6: 'GetBoolString' belongs to Beremiz's own blocks, not IEC 61131-3, and plclab does not run it",
+    ]

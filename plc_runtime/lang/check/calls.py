@@ -10,6 +10,7 @@ from plc_runtime.lang import ast
 from plc_runtime.lang.check import assignability, expressions
 from plc_runtime.lang.check.context import ERROR, Context, describe
 from plc_runtime.lang.check.resolved import FbCall, FunctionCall, OperatorCall, StdCall
+from plc_runtime.lang.extensions import beremiz
 from plc_runtime.lang.functions import OPERATORS, OperatorFunc, StdFunc, lookup
 from plc_runtime.lang.model import PouInfo, Var
 from plc_runtime.lang.types import BOOL, FbT, Type, is_kind, widens
@@ -125,7 +126,11 @@ def visit_call(ctx: Context, call: ast.Call) -> Type:
         and not is_function_name(ctx, callee)
         and callee.name not in ctx.project.pous
     ):
-        ctx.error("E002", call.span, f"unknown function '{callee.spelling}'")
+        refusal = beremiz(callee.name, callee.spelling)
+        if refusal is not None:
+            ctx.error("E005", call.span, refusal)
+        else:
+            ctx.error("E002", call.span, f"unknown function '{callee.spelling}'")
         _arguments(ctx, call)
         return ERROR
     if not isinstance(callee, ast.Name) or not is_function_name(ctx, callee):

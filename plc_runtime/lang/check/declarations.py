@@ -15,6 +15,7 @@ from plc_runtime.lang import ast
 from plc_runtime.lang.check import assignability, constants, expressions
 from plc_runtime.lang.check.context import ERROR, Context
 from plc_runtime.lang.diagnostics import Span
+from plc_runtime.lang.extensions import beremiz
 from plc_runtime.lang.functions import lookup
 from plc_runtime.lang.model import STATUS_ROOTS, Location, PouInfo, Var
 from plc_runtime.lang.types import (
@@ -115,6 +116,8 @@ def named_type(ctx: Context, name: str, span: Span) -> Type:
         ctx.error("E006", span, f"'{name}' is a {info.kind}, not a type")
     elif name in ("WCHAR", "CHAR", "LDATE", "LTOD", "LDT"):
         ctx.error("E005", span, f"type {name} is not supported")
+    elif (refusal := beremiz(name, name)) is not None:
+        ctx.error("E005", span, refusal)
     else:
         ctx.error("E004", span, f"unknown type '{name}'")
     return ERROR
