@@ -405,6 +405,9 @@ _CONVERSION = re.compile(r"(?:(\w+?)_)?TO_(\w+)")
 _BCD_PAIRS = {"BYTE": "USINT", "WORD": "UINT", "DWORD": "UDINT", "LWORD": "ULINT"}
 _FROM_BCD = re.compile(r"(BYTE|WORD|DWORD|LWORD)_BCD_TO_(USINT|UINT|UDINT|ULINT)")
 _TO_BCD = re.compile(r"(USINT|UINT|UDINT|ULINT)_TO_BCD_(BYTE|WORD|DWORD|LWORD)")
+# the 2nd edition's names, which Beremiz and MatIEC keep: BCD_TO_UINT reads a WORD, UINT_TO_BCD writes one
+_BCD_ED2 = re.compile(r"BCD_TO_(USINT|UINT|UDINT|ULINT)|(USINT|UINT|UDINT|ULINT)_TO_BCD")
+_BCD_OF = {number: bits for bits, number in _BCD_PAIRS.items()}
 
 
 def _bcd(name: str, src: Type, dst: Type) -> StdFunc:
@@ -502,6 +505,11 @@ def lookup(name: str) -> StdFunc | None:
         m = pattern.fullmatch(name)
         if m and _BCD_PAIRS[m.group(bit)] == m.group(3 - bit):
             return _bcd(name, ELEMENTARY[m.group(1)], ELEMENTARY[m.group(2)])
+    m = _BCD_ED2.fullmatch(name)
+    if m:
+        number = m.group(1) or m.group(2)
+        bits, value = ELEMENTARY[_BCD_OF[number]], ELEMENTARY[number]
+        return _bcd(name, bits, value) if m.group(1) else _bcd(name, value, bits)
     m = _TRUNC.fullmatch(name)
     if m and m.group(1) in ELEMENTARY and is_kind(ELEMENTARY[m.group(1)], "INT"):
         return _trunc_to(ELEMENTARY[m.group(1)])

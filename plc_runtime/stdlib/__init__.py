@@ -7,13 +7,13 @@ from .control import DERIV_FILTER, DERIVATIVE, HYSTERESIS, INTEGRAL, LAG, PID, R
 from .counters import CTD, CTU, CTUD, TYPED_COUNTERS
 from .edges import F_TRIG, R_TRIG
 from .general_form import GENERAL_FORM
-from .timers import TOF, TON, TP
+from .timers import RTC, TOF, TON, TP
 from .transfer import TRANSFER_FN
 
 LIBRARY: dict[str, type] = {
     cls.__name__: cls
     for cls in (
-        TON, TOF, TP,
+        TON, TOF, TP, RTC,
         CTU, CTD, CTUD,
         R_TRIG, F_TRIG,
         SR, RS,

@@ -1,4 +1,5 @@
-"""IEC 61131-3 timers TP, TON and TOF, timed by the scan clock (the scan's start time).
+"""IEC 61131-3 timers TP, TON and TOF, and the real-time clock RTC, timed by the scan clock
+(the scan's start time).
 
 All three read PT on every call while they are timing and stop reading it once their output has
 switched: a PT change takes effect on a running timer and leaves a finished one alone. A PT at or
@@ -98,3 +99,26 @@ class TP(_Timer):
         elif not clk:
             self.ET = 0
         self._prev_in = clk
+
+
+@block
+class RTC(Block):
+    """Real-time clock (IEC 61131-3 2nd edition, kept by Beremiz and MatIEC): a rising IN sets CDT
+    to PDT, which then advances with the scan clock while IN stays TRUE; Q is IN. While IN is
+    FALSE, CDT holds its last value (the standard leaves it undefined)."""
+
+    IN: bool = inp("BOOL", False)
+    PDT: int = inp("DT", 0)
+    Q: bool = out("BOOL", False)
+    CDT: int = out("DT", 0)
+    _offset: int | None = state(None)
+
+    def __call__(self) -> None:
+        now = self._clock.now_us
+        if not self.IN:
+            self._offset = None
+        elif self._offset is None:
+            self._offset = self.PDT - now
+        if self._offset is not None:
+            self.CDT = now + self._offset
+        self.Q = self.IN

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from plc_runtime.lang import plcopen
 from plc_runtime.lang.compiler import analyse, diagnose
+from plc_runtime.lang.values import format_date
 from plc_runtime.loader import load_sources
 from plc_runtime.stdlib import LIBRARY
 
@@ -174,10 +175,40 @@ def test_beremiz_extension_blocks_are_refused_once_each_by_name_and_place():
 def test_beremiz_inline_c_and_library_functions_in_st_are_refused_at_their_place():
     st = (
         "PROGRAM P\nVAR x : BOOL; s : STRING; END_VAR\n"
-        '{{ printf("%d", 1); }}\ns := GetBoolString(x);\nEND_PROGRAM\n'
+        "{{\n  if (fromPLC) { SetFbVar(OUT, 1); }\n}}\ns := GetBoolString(x);\nEND_PROGRAM\n"
     )
     found = [f"{d.line}:{d.col}: {d.message}" for d in diagnose({"p.st": st}, LIBRARY)]
     assert found == [
         "3:1: '{{ ... }}' is Beremiz's inline C code, not IEC 61131-3, and plclab does not run it",
-        "4:6: 'GetBoolString' belongs to Beremiz's own blocks, not IEC 61131-3, and plclab does not run it",
+        "6:6: 'GetBoolString' belongs to Beremiz's own blocks, not IEC 61131-3, and plclab does not run it",
     ]
+
+
+def test_rtc_and_the_second_edition_bcd_names_are_standard_blocks():
+    st = """PROGRAM P
+VAR
+    clock : RTC; go : BOOL; now : DT; u : UINT; w : WORD;
+END_VAR
+clock(IN := go, PDT := DT#2013-02-23-22:35:46);
+now := clock.CDT;
+u := BCD_TO_UINT(WORD#16#97);
+w := UINT_TO_BCD(u + 1);
+END_PROGRAM
+"""
+    plc = load_sources({"p.st": st}, LIBRARY).instantiate()
+    seen = []
+    for k, go in enumerate((True, True, True, False, True)):
+        plc.write("go", go)
+        plc.scan(k * 1_000_000)
+        seen.append((plc.read("clock.Q"), plc.read("now")))
+    start = seen[0][1]
+    assert format_date("DT", start) == "DT#2013-02-23-22:35:46"
+    # the clock advances with the scans while IN is TRUE, holds while FALSE, restarts at PDT
+    assert [(q, t - start) for q, t in seen] == [
+        (True, 0),
+        (True, 1_000_000),
+        (True, 2_000_000),
+        (False, 2_000_000),
+        (True, 0),
+    ]
+    assert (plc.read("u"), plc.read("w")) == (97, 0x98)

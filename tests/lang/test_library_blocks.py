@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from plc_runtime.lang.values import format_date
 from plc_runtime.stdlib import LIBRARY
 
 from .conftest import instance, program
@@ -16,6 +17,8 @@ def _literal(param) -> str:
         return f"T#{int(param.default)}us"
     if param.type == "STRING":
         return repr(param.default)
+    if param.type == "DT":
+        return format_date("DT", int(param.default))
     return repr(param.default) if param.type in ("REAL", "LREAL") else str(int(param.default))
 
 

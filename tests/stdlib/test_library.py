@@ -20,9 +20,9 @@ INT_RANGES = {
     "UDINT": (0, 2**32 - 1),
     "ULINT": (0, 2**64 - 1),
 }
-KNOWN_TYPES = {"BOOL", "TIME", "REAL", "LREAL", "STRING", POLY_TYPE, *INT_RANGES}
+KNOWN_TYPES = {"BOOL", "TIME", "DT", "REAL", "LREAL", "STRING", POLY_TYPE, *INT_RANGES}
 STANDARD = [
-    *("TON", "TOF", "TP", "CTU", "CTD", "CTUD", "R_TRIG", "F_TRIG", "SR", "RS"),
+    *("TON", "TOF", "TP", "RTC", "CTU", "CTD", "CTUD", "R_TRIG", "F_TRIG", "SR", "RS"),
     *("INTEGRAL", "DERIVATIVE", "PID", "RAMP", "HYSTERESIS", "LAG", "DERIV_FILTER", "TRANSFER_FN"),
     "GENERAL_FORM",
 ]
