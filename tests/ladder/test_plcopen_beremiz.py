@@ -212,3 +212,15 @@ END_PROGRAM
         (True, 0),
     ]
     assert (plc.read("u"), plc.read("w")) == (97, 0x98)
+
+
+def test_a_chain_of_in_out_variables_past_the_depth_limit_is_one_error():
+    n = 150  # each reads the one to its right, drawn right to left so the first read goes deepest
+    chain = [f'<inVariable localId="1"><position x="0" y="0"/>{OUT}<expression>a</expression></inVariable>']
+    chain += [
+        f'<inOutVariable localId="{i}"><position x="{n - i}" y="0"/>{wire(str(i - 1))}{OUT}'
+        "<expression>a</expression></inOutVariable>"
+        for i in range(2, n)
+    ]
+    [error] = diagnose({"p.xml": project(var("a", "INT"), "\n".join(chain))}, LIBRARY)
+    assert error.message == "elements chained deeper than 100 connections"

@@ -90,6 +90,7 @@ class Graph:
         self.out: list[ast.Stmt] = []
         self.done: set[str] = set()
         self.active: set[str] = set()  # elements being evaluated, to report loops of connections
+        self.too_deep = False
         self.edges: list[ast.VarDecl] = []
         self.contacts: dict[str, ast.Expr] = {}
         self.links: dict[str, str] = {}
@@ -140,17 +141,19 @@ class Graph:
 
     def output(self, node: Node, formal: str) -> ast.Expr:
         key = node.attrs.get("localId", "")
+        if len(self.active) >= MAX_EXPRESSION_DEPTH:  # read recursively: the chain's length is the depth
+            if not self.too_deep:  # once: the elements further down the chain would repeat it
+                self.too_deep = True
+                self.diags.error(
+                    node.span, f"elements chained deeper than {MAX_EXPRESSION_DEPTH} connections", "E120"
+                )
+            return self.variable(node, "negatedOut") if node.tag == "inOutVariable" else _false(node.span)
         if node.tag == "inOutVariable":  # the variable, once its input is stored: feedback reads it
             self.emit(node)
             return self.variable(node, "negatedOut")
         if key in self.active:
             self.diags.error(
                 node.span, f"<{node.tag}> {key} feeds itself through a loop of connections", "E120"
-            )
-            return _false(node.span)
-        if len(self.active) >= MAX_EXPRESSION_DEPTH:  # read recursively: the chain's length is the depth
-            self.diags.error(
-                node.span, f"elements chained deeper than {MAX_EXPRESSION_DEPTH} connections", "E120"
             )
             return _false(node.span)
         self.active.add(key)
