@@ -14,7 +14,6 @@ import argparse
 import json
 import re
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -32,8 +31,7 @@ from plc_runtime.commands.demo import (
     how_it_ended,
     port_answers,
     stop_all,
-    stop_asked,
-    terminal_of_our_own,
+    supervise,
     wait_for_port,
 )
 from plc_runtime.project import Project, ProjectError, load_project
@@ -216,20 +214,8 @@ def write_benches(root: Path, project: Project, host: str, benches: list[Bench])
 
 
 def run(args: argparse.Namespace) -> int:
-    signal.signal(signal.SIGTERM, stop_asked)
-    procs: dict[str, subprocess.Popen] = {}
-    with terminal_of_our_own():
-        try:
-            code = _start_and_watch(args, procs)
-        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: a stop the user asked for
-            code = 0
-            print("\nplclab classroom: stopping the benches", flush=True)
-        for sig in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C does not cut the stop short
-            signal.signal(sig, signal.SIG_IGN)
-        stop_all(procs)  # the runtimes first (they write their safe outputs), then the plants
-    if code == 0:
-        print("plclab classroom: the benches stopped", flush=True)
-    return code
+    # the runtimes stop first (they write their safe outputs), then the plants: the order started
+    return supervise("plclab classroom", "the benches", lambda procs: _start_and_watch(args, procs))
 
 
 def _start_and_watch(args: argparse.Namespace, procs: dict[str, subprocess.Popen]) -> int:

@@ -19,7 +19,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 
 from plc_runtime.project import Project, ProjectError, load_project
@@ -228,19 +228,25 @@ def stop_asked(signum: int, frame: object) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    return supervise("plclab demo", "the bench", lambda procs: _start_and_watch(args, procs))
+
+
+def supervise(command: str, what: str, start_and_watch: Callable[[dict[str, subprocess.Popen]], int]) -> int:
+    """Run `start_and_watch(procs)` until it returns or the user stops it (Ctrl-C, SIGTERM), then stop
+    every process it started, in the order started, and say so; its exit code, 0 for a stop asked."""
     signal.signal(signal.SIGTERM, stop_asked)
     procs: dict[str, subprocess.Popen] = {}
     with terminal_of_our_own():
         try:
-            code = _start_and_watch(args, procs)
+            code = start_and_watch(procs)
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM: a stop the user asked for
             code = 0
-            print("\nplclab demo: stopping the bench", flush=True)
+            print(f"\n{command}: stopping {what}", flush=True)
         for sig in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C does not cut the stop short
             signal.signal(sig, signal.SIG_IGN)
         stop_all(procs)
     if code == 0:
-        print("plclab demo: the bench stopped", flush=True)
+        print(f"{command}: {what} stopped", flush=True)
     return code
 
 
