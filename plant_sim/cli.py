@@ -8,12 +8,10 @@ import math
 import signal
 import sys
 import time
-import tomllib
 from pathlib import Path
-from typing import Any
 
 from modbus_server.server import Limits, log_to_stderr
-from plant_sim.config import ConfigError, load_config, read_toml
+from plant_sim.config import ConfigError, load_config, parse_sets, read_toml
 from plant_sim.device import Device
 from plant_sim.iomap import RegisterMap
 from plant_sim.panel import NAME as PANEL
@@ -72,24 +70,6 @@ def map_text(rig_map: RegisterMap) -> str:
         f"{rig_map.rig} I/O module register map: Modbus addresses from 0, 32-bit values in two registers "
         f"high word first.\n\n{rig_map.markdown()}"
     )
-
-
-def parse_sets(items: list[str]) -> dict[str, dict[str, Any]]:
-    """--set SECTION.KEY=VALUE options as overrides {section: {key: value}}, VALUE read as TOML."""
-    overrides: dict[str, dict[str, Any]] = {}
-    for item in items:
-        name, eq, text = item.partition("=")
-        section, dot, key = name.strip().partition(".")
-        if not (eq and dot and section and key):
-            raise ConfigError(f"--set {item}: write SECTION.KEY=VALUE, such as model.l_t=0.07")
-        try:
-            value = tomllib.loads(f"v = {text.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            raise ConfigError(
-                f"--set {item}: {text.strip()!r} is not a TOML value (a number, true, false)"
-            ) from None
-        overrides.setdefault(section, {})[key] = value
-    return overrides
 
 
 def run(args: argparse.Namespace) -> int:

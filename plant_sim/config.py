@@ -234,3 +234,21 @@ def check_consistency(config: RigConfig, source: str) -> None:
             f"{source}: drive.v_max * drive.counts_per_volt must fit a signed 16-bit register "
             "(<= 32767 counts)"
         )
+
+
+def parse_sets(items: list[str]) -> dict[str, dict[str, Any]]:
+    """--set SECTION.KEY=VALUE options as overrides {section: {key: value}}, VALUE read as TOML."""
+    overrides: dict[str, dict[str, Any]] = {}
+    for item in items:
+        name, eq, text = item.partition("=")
+        section, dot, key = name.strip().partition(".")
+        if not (eq and dot and section and key):
+            raise ConfigError(f"--set {item}: write SECTION.KEY=VALUE, such as model.l_t=0.07")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise ConfigError(
+                f"--set {item}: {text.strip()!r} is not a TOML value (a number, true, false)"
+            ) from None
+        overrides.setdefault(section, {})[key] = value
+    return overrides

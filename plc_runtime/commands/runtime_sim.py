@@ -20,8 +20,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
-from plant_sim.cli import parse_sets
-from plant_sim.config import ConfigError
+from plant_sim.config import ConfigError, parse_sets
 from plant_sim.device import Device as PlantDevice
 from plant_sim.iomap import RegisterTable
 from plant_sim.iomodule import RegisterIO

@@ -715,10 +715,8 @@ class Runtime:
                 running = self.state is State.RUN
                 started = time.perf_counter_ns()
                 self._cycle(task, due_us)
-                if running:
-                    ended = time.perf_counter_ns()
-                    task.stats.record((ended - started) / 1000, 0.0)
-                    task.stats.settle(ended / 1e9)
+                if running:  # p99 is computed when a snapshot asks for it, not every 0.25 s here
+                    task.stats.record((time.perf_counter_ns() - started) / 1000, 0.0)
             scheduler.done(task, due_us)  # no virtual time passes in a scan: never an overrun
             scans += 1
             if on_scan is not None and task is scheduler.io_task:

@@ -11,8 +11,10 @@ from __future__ import annotations
 import time
 from array import array
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
 WINDOW = 8192
 CACHE_S = 0.25
@@ -77,6 +79,8 @@ class StatsRecorder:
 
     def recent(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """(exec µs, lateness µs) of the last n scans (n <= WINDOW), oldest first: for benchmarks."""
+        import numpy as np  # here: a lockstep run never loads numpy
+
         n = min(n, self.cycles, WINDOW)
         order = (np.arange(self.cycles - n, self.cycles) % WINDOW).astype(np.intp)
         return np.frombuffer(self._exec, dtype=np.float64)[order], np.frombuffer(
@@ -101,6 +105,8 @@ class StatsRecorder:
         """Recompute the cached p99 when it is older than CACHE_S: the scan thread calls this after a
         scan's time is recorded, so the sort is outside the scan it would otherwise slow down."""
         if now - self._p99_at >= CACHE_S and self.cycles:
+            import numpy as np  # here: a lockstep run never loads numpy
+
             k = min(self.cycles, WINDOW)
             window = [np.frombuffer(a, dtype=np.float64)[:k] for a in (self._exec, self._late)]
             self._p99 = (float(np.percentile(window[0], 99)), float(np.percentile(window[1], 99)))
