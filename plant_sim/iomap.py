@@ -52,12 +52,17 @@ class Kind(Enum):
 
     def encode(self, value: float) -> list[int]:
         """Value -> register words, high word first."""
-        raw = struct.pack(self.value[2], value)
-        return list(struct.unpack(f">{self.words}H", raw))
+        layout, registers = _CODECS[self.name]
+        return list(registers.unpack(layout.pack(value)))
 
     def decode(self, words: list[int]) -> float:
         """Register words (high word first) -> value."""
-        return struct.unpack(self.value[2], struct.pack(f">{self.words}H", *words))[0]
+        layout, registers = _CODECS[self.name]
+        return layout.unpack(registers.pack(*words))[0]
+
+
+# Each numeric kind's compiled layouts (value <-> bytes, bytes <-> words): encoded every scan.
+_CODECS = {k.name: (struct.Struct(k.value[2]), struct.Struct(f">{k.value[1]}H")) for k in Kind if k.value[2]}
 
 
 @dataclass(frozen=True)

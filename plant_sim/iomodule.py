@@ -18,6 +18,8 @@ from plant_sim.plant import Plant
 from plant_sim.sensors import LinearSensor, Quantity
 
 TRIGGERS = ("reset", "push_rod", "push_cart")
+# One register of a read: the point's name, whether it is a bit, its encoder, the word within it.
+ReadStep = tuple[str, bool, Callable[[float], list[int]], int]
 
 
 class RegisterError(Exception):
@@ -71,6 +73,8 @@ class RegisterIO:
         self._last_command = -math.inf
         self._command_volts = 0.0
         self._readers: dict[str, Callable[[], float]] = {}
+        self._requests: dict[tuple[RegisterTable, int, int], tuple[Point, ...]] = {}
+        self._plans: dict[tuple[RegisterTable, int, int], tuple[ReadStep, ...]] = {}
 
     def _check_readers(self) -> None:
         missing = {p.name for p in self.map.points} - set(self._readers)
@@ -168,22 +172,37 @@ class RegisterIO:
 
     # -- internals -----------------------------------------------------------------------------------
 
-    def _points(self, table: RegisterTable, address: int, count: int) -> list[Point]:
-        return request_points(self.map, table, address, count)
+    def _points(self, table: RegisterTable, address: int, count: int) -> tuple[Point, ...]:
+        """The request's points, looked up once per (table, address, count): the map never changes
+        and a master repeats the same few requests every scan. A refused request is not kept."""
+        key = (table, address, count)
+        points = self._requests.get(key)
+        if points is None:
+            points = self._requests[key] = tuple(request_points(self.map, table, address, count))
+        return points
 
     def _read(self, table: RegisterTable, address: int, count: int) -> list[int]:
+        """Each address's reader is called in order (a noisy sensor draws once per register read)."""
+        key = (table, address, count)
+        plan = self._plans.get(key)
+        if plan is None:
+            points = self._points(table, address, count)
+            plan = self._plans[key] = tuple(
+                (p.name, p.kind is Kind.BOOL, p.kind.encode, a - p.address)
+                for a, p in zip(range(address, address + count), points, strict=True)
+            )
+        readers = self._readers
         words: dict[str, list[int]] = {}
         out = []
-        for a, point in zip(
-            range(address, address + count), self._points(table, address, count), strict=True
-        ):
-            value = self._readers[point.name]()
-            if point.kind is Kind.BOOL:
+        for name, boolean, encode, offset in plan:
+            value = readers[name]()
+            if boolean:
                 out.append(int(value))
                 continue
-            if point.name not in words:
-                words[point.name] = point.kind.encode(value)
-            out.append(words[point.name][a - point.address])
+            encoded = words.get(name)
+            if encoded is None:
+                encoded = words[name] = encode(value)
+            out.append(encoded[offset])
         return out
 
 

@@ -20,14 +20,16 @@ class MemoryDriver:
     def __init__(self, device: FieldDevice, io: RegisterIO | PanelIOModule, image: ProcessImage) -> None:
         self.name = device.name
         self.io = io
-        self._ins, self._outs = blocks(device, image)
-        self._read: dict[Table, Callable[[int, int], list[bool] | list[int]]] = {
+        ins, outs = blocks(device, image)
+        read: dict[Table, Callable[[int, int], list[bool] | list[int]]] = {
             Table.COIL: io.read_coils,
             Table.DISCRETE_INPUT: io.read_discrete_inputs,
             Table.INPUT_REGISTER: io.read_input_registers,
             Table.HOLDING_REGISTER: io.read_holding_registers,
         }
-        self._write = {Table.COIL: io.write_coils, Table.HOLDING_REGISTER: io.write_holding_registers}
+        write = {Table.COIL: io.write_coils, Table.HOLDING_REGISTER: io.write_holding_registers}
+        self._ins = [(block, read[block.table]) for block in ins]  # resolved once, not every scan
+        self._outs = [(block, write[block.table]) for block in outs]
         self.errors = 0
         self.last_error = ""
 
@@ -47,17 +49,17 @@ class MemoryDriver:
         return False
 
     def read_inputs(self, image: ProcessImage) -> None:
-        for block in self._ins:
+        for block, read in self._ins:
             try:
-                block.to_image(self._read[block.table](block.address, block.count))
+                block.to_image(read(block.address, block.count))
             except RegisterError as exc:
                 self._refused(exc)
                 block.clear()
 
     def write_outputs(self, image: ProcessImage) -> None:
-        for block in self._outs:
+        for block, write in self._outs:
             try:
-                self._write[block.table](block.address, block.from_image())
+                write(block.address, block.from_image())
             except RegisterError as exc:
                 self._refused(exc)
 
