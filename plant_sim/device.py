@@ -42,8 +42,12 @@ class Paced:
         self._owed += dt * self.rate_hz
         whole = int(self._owed + 1e-9)
         self._owed -= whole
+        self._steps(whole)
+
+    def _steps(self, n: int) -> None:
+        """n plant steps one at a time (a device whose input holds over them may run them at once)."""
         advance = self._advance
-        for _ in range(whole):
+        for _ in range(n):
             advance()
 
     async def run_realtime(self, stop: asyncio.Event) -> None:
@@ -71,6 +75,7 @@ class Device(Paced):
 
     def __init__(self, config: RigConfig, clock: Callable[[], float] | None = None) -> None:
         self.config = config
+        self._lockstep = clock is None  # the I/O module's clock is the plant's own time
         clock = clock or (lambda: self.plant.time)
         # Any: a cart-pendulum Plant (x, theta, pushes) or an ECP StatePlant (state vector), by family.
         self.plant: Any
@@ -87,6 +92,22 @@ class Device(Paced):
             io = IOModule(config, plant, clock)
             self.plant, self.io = plant, io
             super().__init__(config.sim.rate_hz, lambda: plant.advance(io.service()))
+
+    def _steps(self, n: int) -> None:
+        """Lockstep, cart-pendulum: with no trigger latched and the watchdog not tripping within
+        the n steps, the drive's volts hold over them and the plant runs them at once."""
+        io, plant = self.io, self.plant
+        if (
+            self._lockstep
+            and n > 1
+            and not io.pending
+            and isinstance(plant, Plant)
+            # the clock at the first and the last step's service: lost_at is monotonic in time
+            and io.lost_at(plant.time) == io.lost_at((plant.steps + n - 1) * plant.dt)
+        ):
+            plant.run(io.applied_volts(), n)
+            return
+        super()._steps(n)
 
     @property
     def time(self) -> float:

@@ -85,7 +85,11 @@ class RegisterIO:
 
     def lost_master(self) -> bool:
         """True when no motor command was written within the watchdog time (also before the first)."""
-        return self.watchdog_s > 0.0 and self.clock() - self._last_command > self.watchdog_s
+        return self.lost_at(self.clock())
+
+    def lost_at(self, now: float) -> bool:
+        """lost_master at clock time `now`, without a further command written before it."""
+        return self.watchdog_s > 0.0 and now - self._last_command > self.watchdog_s
 
     def applied_volts(self) -> float:
         """What the drive applies now: the last command, or 0 V when disabled or the master is lost."""
