@@ -1,7 +1,8 @@
-"""A command imports only what it uses: `plclab sim` starts without numpy, the design methods or the HMI."""
+"""A command imports only what it uses: `plclab sim` runs without numpy, the design methods or the HMI."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -28,8 +29,10 @@ def loaded(*argv: str) -> set[str]:
     return set(done.stdout.split())
 
 
-def test_plclab_sim_loads_neither_numpy_nor_the_design_methods_nor_the_hmi() -> None:
-    modules = loaded("sim", "--help")
+def test_plclab_sim_loads_neither_numpy_nor_the_design_methods_nor_the_hmi(tmp_path) -> None:
+    for name in ("silva2013.toml", "silva2013.st"):
+        shutil.copy(ROOT / "ladder_programs" / name, tmp_path / name)
+    modules = loaded("sim", "--project", str(tmp_path / "silva2013.toml"), "--duration", "0.05")
     assert "plc_runtime" in modules and "plant_sim" in modules
     assert not modules & {"numpy", "scipy", "control", "matplotlib", "design", "hmi_web", "pymodbus"}
 

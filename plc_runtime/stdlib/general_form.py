@@ -15,8 +15,6 @@ import warnings
 from dataclasses import dataclass
 from types import ModuleType
 
-import numpy as np
-
 from plc_runtime.lang.values import to_real
 
 from ._base import Block, block, inp, out, state
@@ -79,6 +77,8 @@ def realise(
     stable_r: bool,
 ) -> Realisation:
     """The discrete realisation of R u = T ref - S y, or PolynomialError saying what is wrong."""
+    import numpy as np  # here, as scipy: a program without this block never loads numpy
+
     if not 0 <= order <= ORDER_MAX:
         raise PolynomialError(f"ORDER {order} is outside 0..{ORDER_MAX}")
     tc = _coefficients("T", t, order)
