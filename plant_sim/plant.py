@@ -69,11 +69,28 @@ class Plant:
 
     def advance(self, volts: float) -> None:
         """One fixed step with `volts` at the motor terminals."""
-        self.run(volts, 1)
+        self.volts = volts
+        dz = self.dead_zone
+        u = volts if dz == 0.0 else (0.0 if abs(volts) <= dz else volts - math.copysign(dz, volts))
+        force = self.push_force if self.steps < self.push_end else 0.0
+        x, th, xd, thd = rk4_step(
+            self.model.accelerations, self.x, self.theta, self.x_dot, self.theta_dot, u, force, self.dt
+        )
+        stop = self.x_stop
+        if x >= stop or x <= -stop:
+            # The cart stops dead at the end stop; the rod feels the cart's velocity step.
+            x = math.copysign(stop, x)
+            if xd * x > 0.0:
+                thd += self.model.rod_rate_jump(th, -xd)
+                xd = 0.0
+        self.x, self.theta, self.x_dot, self.theta_dot = x, th, xd, thd
+        self.steps += 1
 
     def run(self, volts: float, steps: int) -> None:
-        """`steps` fixed steps with `volts` held at the motor terminals, the state in locals between
-        them (a lockstep device knows the drive's output for a whole scan interval)."""
+        """`steps` times advance(volts), the state in locals between them: a lockstep device that
+        knows the drive's output for a whole scan interval. advance stays one step without a loop
+        (the real-time plant and a caller's own loop); tests/plant/test_lockstep_steps.py holds the
+        two equal bit for bit."""
         self.volts = volts
         dz = self.dead_zone
         u = volts if dz == 0.0 else (0.0 if abs(volts) <= dz else volts - math.copysign(dz, volts))
