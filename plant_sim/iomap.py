@@ -52,17 +52,20 @@ class Kind(Enum):
 
     def encode(self, value: float) -> list[int]:
         """Value -> register words, high word first."""
-        layout, registers = _CODECS[self.name]
+        layout, registers = _CODECS[self._value_[2]]
         return list(registers.unpack(layout.pack(value)))
 
     def decode(self, words: list[int]) -> float:
         """Register words (high word first) -> value."""
-        layout, registers = _CODECS[self.name]
+        layout, registers = _CODECS[self._value_[2]]
         return layout.unpack(registers.pack(*words))[0]
 
 
-# Each numeric kind's compiled layouts (value <-> bytes, bytes <-> words): encoded every scan.
-_CODECS = {k.name: (struct.Struct(k.value[2]), struct.Struct(f">{k.value[1]}H")) for k in Kind if k.value[2]}
+# Each numeric kind's compiled layouts (value <-> bytes, bytes <-> words) by its struct format:
+# encoded every scan, so found through the member's plain _value_, not the `value` property.
+_CODECS = {
+    k.value[2]: (struct.Struct(k.value[2]), struct.Struct(f">{k.value[1]}H")) for k in Kind if k.value[2]
+}
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ class MemoryDriver:
         self._outs = [(block, write[block.table]) for block in outs]
         self.errors = 0
         self.last_error = ""
+        self._status = self._make_status()
 
     def start(self) -> None:
         pass
@@ -66,8 +67,13 @@ class MemoryDriver:
     def _refused(self, exc: RegisterError) -> None:
         self.errors += 1
         self.last_error = f"exception {exc.code}: {exc}"
+        self._status = self._make_status()
 
     def status(self) -> dict[str, object]:
+        """The same dict until a request is refused: the runtime checks it after every I/O scan."""
+        return self._status
+
+    def _make_status(self) -> dict[str, object]:
         return {
             "ok": True,
             "state": "in memory",

@@ -56,3 +56,22 @@ def test_both_drivers_follow_the_driver_protocol():
     assert isinstance(MemoryDriver(dev, rig.io, image), Driver) and isinstance(
         ModbusTcpDriver(dev, image), Driver
     )
+
+
+def test_the_memory_drivers_status_is_the_same_dict_until_a_request_is_refused():
+    """The runtime compares the status after every I/O scan; a new one only when something changed."""
+    image = ProcessImage()
+    ok = IoMap(Location("I", "W", (0,)), Table.INPUT_REGISTER, 0, 1)
+    gap = IoMap(Location("I", "W", (1,)), Table.INPUT_REGISTER, 900, 1)  # no such register
+    rig = PlantDevice(load_config("silva2013"))
+    good = MemoryDriver(device("high_first", ok), rig.io, image)
+    first = good.status()
+    good.read_inputs(image)
+    assert good.status() is first and first["errors"] == 0
+    bad = MemoryDriver(device("high_first", ok, gap), rig.io, image)
+    before = bad.status()
+    bad.read_inputs(image)
+    after = bad.status()
+    assert after is not before and after["errors"] == 1 and "exception 2" in str(after["last_error"])
+    bad.read_inputs(image)
+    assert bad.status()["errors"] == 2
