@@ -85,3 +85,27 @@ class Plant:
                 xd = 0.0
         self.x, self.theta, self.x_dot, self.theta_dot = x, th, xd, thd
         self.steps += 1
+
+    def run(self, volts: float, steps: int) -> None:
+        """`steps` times advance(volts), the state in locals between them: a lockstep device that
+        knows the drive's output for a whole scan interval. advance stays one step without a loop
+        (the real-time plant and a caller's own loop); tests/plant/test_lockstep_steps.py holds the
+        two equal bit for bit."""
+        self.volts = volts
+        dz = self.dead_zone
+        u = volts if dz == 0.0 else (0.0 if abs(volts) <= dz else volts - math.copysign(dz, volts))
+        model, dt, stop = self.model, self.dt, self.x_stop
+        accel = model.accelerations
+        push_force, push_end = self.push_force, self.push_end
+        x, th, xd, thd = self.x, self.theta, self.x_dot, self.theta_dot
+        for n in range(self.steps, self.steps + steps):
+            force = push_force if n < push_end else 0.0
+            x, th, xd, thd = rk4_step(accel, x, th, xd, thd, u, force, dt)
+            if x >= stop or x <= -stop:
+                # The cart stops dead at the end stop; the rod feels the cart's velocity step.
+                x = math.copysign(stop, x)
+                if xd * x > 0.0:
+                    thd += model.rod_rate_jump(th, -xd)
+                    xd = 0.0
+        self.x, self.theta, self.x_dot, self.theta_dot = x, th, xd, thd
+        self.steps += steps
