@@ -42,7 +42,7 @@ from plc_runtime.modbus_tables import Table
 from plc_runtime.server import sparkplug_b_pb2 as spb
 from plc_runtime.server.mqtt_tags import MqttProcessConfig
 from plc_runtime.server.tag_process import SharedTags, area_sizes
-from plc_runtime.server.tagimage import TagImage, decode, encode
+from plc_runtime.server.tagimage import TagImage, encode
 from plc_runtime.server.tagmap import TagDef
 
 LOG = logging.getLogger("plclab.mqtt")
@@ -79,18 +79,6 @@ DATATYPES: dict[str, int] = {
 }
 # The signed datatypes' widths: their values are sent in two's complement.
 BITS: dict[int, int] = {T.Int8: 8, T.Int16: 16, T.Int32: 32, T.Int64: 64}
-
-
-def value_of(tags: SharedTags, tag: TagDef) -> bool | int | float | None:
-    """The tag's value as published (TIME in ms), or None when the table does not hold it."""
-    read = tags.image.read(tag.table, tag.address, tag.registers)
-    if isinstance(read, int):
-        return None
-    try:
-        value = decode(tag, read)
-    except ValueError:
-        return None
-    return value // 1000 if tag.type == "TIME" else value
 
 
 def set_value(metric: Any, datatype: int, value: bool | int | float | str) -> None:
@@ -265,7 +253,7 @@ class Edge:
         served = [t for t in self.tags.image.tags if t.type in DATATYPES]
         self.names = {t.name: t for t in served}
         self.aliases = {FIRST_ALIAS + i: t for i, t in enumerate(served)}
-        values = {t.name: value_of(self.tags, t) for t in served}
+        values = {t.name: self.tags.value(t) for t in served}
         self.last = dict(values)
         self.state = self.plc_state()
         if not self.sparkplug:
@@ -323,11 +311,11 @@ class Edge:
             death = spb.Payload(timestamp=now, seq=self.next_seq())
             self.client.publish(self.topic("DDEATH", device=True), death.SerializeToString(), qos=0)
         else:
-            self.device_birth({t.name: value_of(self.tags, t) for t in self.aliases.values()}, now)
+            self.device_birth({t.name: self.tags.value(t) for t in self.aliases.values()}, now)
 
     def plc_state(self) -> str | None:
         tag = self.tags.image.find(STATE_TAG)
-        value = value_of(self.tags, tag) if tag is not None else None
+        value = self.tags.value(tag) if tag is not None else None
         return None if value is None else STATE_NAMES.get(int(value), str(value))
 
     def add_state(self, payload: Any, now: int, birth: bool) -> None:
@@ -347,7 +335,7 @@ class Edge:
                 return
         changed: list[tuple[int, TagDef, bool | int | float]] = []
         for alias, tag in self.aliases.items():
-            value = value_of(self.tags, tag)
+            value = self.tags.value(tag)
             last = self.last.get(tag.name)
             if value == last or value is None:
                 continue

@@ -45,7 +45,7 @@ from plc_runtime.io.shared import Segment, helper_config, messages, say
 from plc_runtime.modbus_tables import Table
 from plc_runtime.server.opcua_nodeset import METHODS, ROOT_ID, Engineering, nodeset, variables
 from plc_runtime.server.tag_process import SENT, SharedTags, area_sizes
-from plc_runtime.server.tagimage import TagImage, decode
+from plc_runtime.server.tagimage import TagImage
 from plc_runtime.server.tagmap import ENCODINGS, OPCUA_NAMESPACE, TagDef, TagSettings, WordOrder
 
 APP_URI = "urn:plclab:runtime"
@@ -177,17 +177,6 @@ def words(tag: TagDef, value: object) -> list[int]:
     return ordered if tag.word_order is WordOrder.HIGH_FIRST else ordered[::-1]
 
 
-def value_of(tags: SharedTags, tag: TagDef) -> object:
-    read = tags.image.read(tag.table, tag.address, tag.registers)
-    if isinstance(read, int):
-        return None
-    try:
-        value = decode(tag, read)
-    except ValueError:
-        return None
-    return value // 1000 if tag.type == "TIME" else value
-
-
 @dataclass
 class AddressSpace:
     """Objects/PLC mirrored from the tag map served now; rebuilt when the map changes."""
@@ -245,9 +234,9 @@ class AddressSpace:
     async def write_changes(self) -> None:
         for variable in self.variables.values():
             if variable.array:
-                value: object = [value_of(self.tags, t) for t in variable.tags]
+                value: object = [self.tags.value(t) for t in variable.tags]
             else:
-                value = value_of(self.tags, variable.tags[0])
+                value = self.tags.value(variable.tags[0])
             if value != variable.last:
                 variable.last = value
                 await self.server.write_attribute_value(

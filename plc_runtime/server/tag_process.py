@@ -28,7 +28,7 @@ from modbus_server.protocol import READS, ModbusTable
 from modbus_server.server import DEFAULT_LIMITS, Limits, Server, log_to_stderr
 from plc_runtime.io.shared import Area, Segment, helper_config, messages, say
 from plc_runtime.modbus_tables import READ_TABLES, Table
-from plc_runtime.server.tagimage import TagImage, encode
+from plc_runtime.server.tagimage import TagImage, decode, encode
 from plc_runtime.server.tagmap import SERVER_STATUS, TagDef, TagSettings
 
 TABLE_HEAD = struct.Struct("<QQQ")  # generation, bytes, write batches the runtime had taken in
@@ -79,6 +79,18 @@ class SharedTags:
 
     def offer(self, tags: list[TagDef], generation: int, error: str | None) -> None:
         self.pending = (tags, generation, error)
+
+    def value(self, tag: TagDef) -> bool | int | float | None:
+        """The tag's value as the OPC UA and MQTT servers publish it (TIME in ms, as on the wire),
+        or None when the table does not hold it."""
+        read = self.image.read(tag.table, tag.address, tag.registers)
+        if isinstance(read, int):
+            return None
+        try:
+            value = decode(tag, read)
+        except ValueError:
+            return None
+        return value // 1000 if tag.type == "TIME" else value
 
     def write(self, table: Table, address: int, values: list) -> int | None:
         """Check and pass on a client's write; until a published table shows the runtime has taken
