@@ -226,11 +226,14 @@ def births_data_and_writes(runtime: Runtime, host: Host, watcher: subprocess.Pop
     assert born["T/PT"].datatype == spb.Int32 and born["LEVEL"].datatype == spb.Int16
     assert value(born["SPEED"]) == 1.5 and value(born["LEVEL"]) == 2**16 - 5  # two's complement, Int16
     assert len({m.alias for m in dbirth.metrics}) == len(dbirth.metrics)
-    _, ddata = host.kind("DDATA", at)
-    sent = {m.alias for m in ddata.metrics}
-    assert born["COUNT"].alias in sent and born["SPEED"].alias not in sent  # only what changed
-    assert born["_TASK/MAIN/CYCLES"].alias in sent
-    assert not any(m.name for m in ddata.metrics) and ddata.seq >= 2
+    count, speed = born["COUNT"].alias, born["SPEED"].alias
+    data_at, ddata = host.wait(  # the status tags may change before the program's first scan does
+        lambda t, p: t.split("/")[2] == "DDATA" and any(m.alias == count for m in p.metrics), at
+    )
+    sent = [m for t, p in host.messages[at : data_at + 1] if t.split("/")[2] == "DDATA" for m in p.metrics]
+    assert speed not in {m.alias for m in sent}  # only what changed
+    assert born["_TASK/MAIN/CYCLES"].alias in {m.alias for m in sent}
+    assert not any(m.name for m in sent) and ddata.seq >= 2
     out = watcher.communicate(timeout=90)[0].splitlines()
     seen = [line.split() for line in out if line.startswith("spBv1.0/")]  # not -d's debug lines
     assert [topic.split("/")[2] for topic, _ in seen] == ["DBIRTH", "DDATA"]
