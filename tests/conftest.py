@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -36,3 +37,18 @@ def run_plclab():
         )
 
     return run
+
+
+def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> str:
+    """Everything `proc` printed until a line containing `text` (fails if it exits or times out)."""
+    seen: list[str] = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            command = " ".join(map(str, proc.args[2:4]))
+            raise AssertionError(f"{command} exited with {proc.wait()}:\n{''.join(seen)}")
+        seen.append(line)
+        if text in line:
+            return "".join(seen)
+    raise AssertionError(f"no '{text}' within {timeout} s:\n{''.join(seen)}")

@@ -18,7 +18,7 @@ from pymodbus.client import ModbusTcpClient
 from plc_runtime.commands.classroom import BENCHES_FILE, Bench, ClassroomError, bench_names, bench_project
 from plc_runtime.commands.demo import HOST, port_answers
 from plc_runtime.project import load_project
-from tests.conftest import REPO
+from tests.conftest import REPO, wait_for_line
 
 
 def copy_project(tmp_path: Path) -> Path:
@@ -27,20 +27,6 @@ def copy_project(tmp_path: Path) -> Path:
         if path.is_file():
             shutil.copy2(path, tmp_path / path.name)
     return tmp_path / "silva2013.toml"
-
-
-def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> str:
-    """Everything printed until a line containing `text` (fails if the classroom exits or times out)."""
-    seen: list[str] = []
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            raise AssertionError(f"classroom exited with {proc.wait()}:\n{''.join(seen)}")
-        seen.append(line)
-        if text in line:
-            return "".join(seen)
-    raise AssertionError(f"no '{text}' within {timeout} s:\n{''.join(seen)}")
 
 
 def tag_server_answers(port: int) -> bool:

@@ -16,21 +16,7 @@ import httpx
 from pymodbus.client import ModbusTcpClient
 
 from plc_runtime.commands.demo import API_PORT, HMI_PORT, HOST, PLANT_PORT, SERVICES, TAG_SERVER_PORT
-from tests.conftest import REPO
-
-
-def wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> str:
-    """Everything printed until a line containing `text` (fails if the demo exits or times out)."""
-    seen: list[str] = []
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            raise AssertionError(f"demo exited with {proc.wait()}:\n{''.join(seen)}")
-        seen.append(line)
-        if text in line:
-            return "".join(seen)
-    raise AssertionError(f"no '{text}' within {timeout} s:\n{''.join(seen)}")
+from tests.conftest import REPO, wait_for_line
 
 
 def demo_env(tmp_path) -> dict[str, str]:
